@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.25)
+project(sph VERSION 0.1.0 LANGUAGES C CXX)
+
+# Release is the default: problems are run with the optimised build.
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SPH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPH_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+
+# Every dependency comes from Debian's packages; nothing is downloaded.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(tomlplusplus 3.3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(GTest REQUIRED)
+find_package(benchmark QUIET)
+
+add_compile_options(-Wall -Wextra -Wpedantic)
+if(CMAKE_BUILD_TYPE STREQUAL "Release" AND SPH_NATIVE AND NOT SPH_SANITIZE)
+  add_compile_options(-march=native)
+endif()
+if(SPH_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# The library: every module except the command line. Sources are listed by
+# folder so that a new module needs no CMake edit.
+file(GLOB_RECURSE SPH_LIBRARY_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+list(FILTER SPH_LIBRARY_SOURCES EXCLUDE REGEX "/src/app/")
+add_library(sphlib STATIC ${SPH_LIBRARY_SOURCES})
+target_include_directories(sphlib PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_include_directories(sphlib SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
+target_link_libraries(sphlib PUBLIC Eigen3::Eigen ${HDF5_C_LIBRARIES} SUNDIALS::arkode_shared
+                                     SUNDIALS::nvecserial_shared tomlplusplus::tomlplusplus
+                                     OpenMP::OpenMP_CXX)
+target_compile_definitions(sphlib PUBLIC SPH_VERSION="${PROJECT_VERSION}"
+                                         SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+file(GLOB SPH_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
+add_executable(sph ${SPH_APP_SOURCES})
+target_link_libraries(sph PRIVATE sphlib CLI11::CLI11)
+
+enable_testing()
+add_subdirectory(tests)
+
+file(GLOB SPH_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/bench/*.cpp)
+if(benchmark_FOUND AND SPH_BENCH_SOURCES AND NOT SPH_SANITIZE)
+  add_executable(sph-bench ${SPH_BENCH_SOURCES})
+  target_link_libraries(sph-bench PRIVATE sphlib benchmark::benchmark)
+endif()

@@ -1,0 +1,61 @@
+// The simulation box: bounds and, per axis, a periodic or open boundary.
+// Owns the minimum-image convention. A Domain is a value: a future MPI rank
+// can own one for its sub-box.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <string>
+
+namespace sph {
+
+enum class Boundary { periodic, open };
+
+template <int D>
+struct Domain {
+  Eigen::Matrix<double, D, 1> lower = Eigen::Matrix<double, D, 1>::Zero();
+  Eigen::Matrix<double, D, 1> upper = Eigen::Matrix<double, D, 1>::Ones();
+  std::array<Boundary, D> boundary{};  // value-initialised: periodic
+
+  Eigen::Matrix<double, D, 1> size() const { return upper - lower; }
+  bool periodic(int axis) const { return boundary[axis] == Boundary::periodic; }
+  bool any_periodic() const {
+    for (int k = 0; k < D; ++k)
+      if (periodic(k)) return true;
+    return false;
+  }
+
+  // r_a - r_b, wrapped to the nearest image on periodic axes. Written so that
+  // separation(a, b) == -separation(b, a) bit for bit: pair forces stay
+  // exactly antisymmetric.
+  Eigen::Matrix<double, D, 1> separation(const Eigen::Matrix<double, D, 1>& a,
+                                         const Eigen::Matrix<double, D, 1>& b) const {
+    Eigen::Matrix<double, D, 1> d = a - b;
+    for (int k = 0; k < D; ++k) {
+      if (periodic(k)) {
+        const double length = upper[k] - lower[k];
+        d[k] -= length * std::round(d[k] / length);
+      }
+    }
+    return d;
+  }
+
+  // Put a position back into the box on periodic axes.
+  void wrap(Eigen::Ref<Eigen::Matrix<double, D, 1>> x) const {
+    for (int k = 0; k < D; ++k) {
+      if (!periodic(k)) continue;
+      const double length = upper[k] - lower[k];
+      x[k] -= length * std::floor((x[k] - lower[k]) / length);
+      if (x[k] >= upper[k]) x[k] = lower[k];  // floor rounding at the top edge
+    }
+  }
+
+  bool contains(const Eigen::Matrix<double, D, 1>& x) const {
+    for (int k = 0; k < D; ++k)
+      if (!periodic(k) && (x[k] < lower[k] || x[k] > upper[k])) return false;
+    return true;
+  }
+};
+
+}  // namespace sph

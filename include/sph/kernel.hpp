@@ -1,0 +1,144 @@
+// Smoothing kernels: W(r, h) = sigma / h^D * w(r / h), supported on r < H h.
+//
+// Convention, stated once for the whole code: `h` is the smoothing length and
+// H·h the compact support radius (H = 2 for the cubic M4 spline, as in
+// shared/seeds/on-smoothing-kernels.md). Snapshots store this h.
+//
+// Every kernel here is a piecewise polynomial in q = r/h, so a kernel is data:
+// its pieces' coefficients. dw/dq and d2w/dq2 are derived from them, and the
+// normalisation sigma is integrated exactly from the seed's rule
+//   1/sigma = 2∫w dq (1D), 2π∫w q dq (2D), 4π∫w q² dq (3D).
+// A Kernel is built for one dimension (the Wendland shapes differ in 1D).
+// It has no virtual calls: the pair loops take it by const reference and
+// evaluate it with a short Horner loop.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace sph {
+
+// A polynomial in q, coefficients in increasing powers.
+struct Polynomial {
+  std::vector<double> coefficients;
+
+  double operator()(double q) const;
+  Polynomial derivative() const;
+  // Exact integral of q^power * p(q) over [a, b].
+  double integral_times_power(int power, double a, double b) const;
+  Polynomial operator*(const Polynomial& other) const;
+  Polynomial operator+(const Polynomial& other) const;
+  Polynomial scaled(double factor) const;
+  // p(offset + slope * q)
+  Polynomial composed_linear(double offset, double slope) const;
+  Polynomial power(int exponent) const;
+};
+
+class Kernel {
+ public:
+  // Largest number of coefficients of any piece (Wendland C6: degree 11).
+  static constexpr int kMaxCoefficients = 12;
+  static constexpr int kMaxPieces = 3;
+
+  // Pieces on consecutive intervals [knots[k], knots[k+1]) with knots[0] = 0
+  // and the last knot the support H.
+  Kernel(std::string name, int dimension, std::vector<double> knots,
+         std::vector<Polynomial> pieces);
+
+  // Throws std::invalid_argument naming the known kernels.
+  static Kernel from_name(std::string_view name, int dimension);
+  static const std::vector<std::string>& names();
+
+  const std::string& name() const { return name_; }
+  int dimension() const { return dimension_; }
+  double support() const { return support_; }
+  double normalisation() const { return sigma_; }
+  // Standard deviation of W per axis, in units of h: kernels are compared at
+  // equal resolution through this, not at equal h (Dehnen & Aly 2012).
+  double standard_deviation() const { return std_dev_; }
+  // Expected neighbours inside H h when h = eta (m / rho)^(1/D).
+  double neighbour_number(double eta) const;
+  const std::vector<double>& knots() const { return knots_; }
+
+  // Dimensionless shape and its derivatives; zero for q >= H.
+  double w(double q) const { return evaluate(q, w_); }
+  double dw_dq(double q) const { return evaluate(q, dw_); }
+  double d2w_dq2(double q) const { return evaluate(q, d2w_); }
+  // Left limit at q (approaching from below), for continuity checks.
+  double w_left(double q) const { return evaluate_left(q, w_); }
+  double dw_dq_left(double q) const { return evaluate_left(q, dw_); }
+  double d2w_dq2_left(double q) const { return evaluate_left(q, d2w_); }
+
+  double W(double r, double h) const { return sigma_ / h_to_dim(h) * w(r / h); }
+  double dW_dr(double r, double h) const {
+    return sigma_ / (h_to_dim(h) * h) * dw_dq(r / h);
+  }
+  // ∂W/∂h at fixed r: -sigma/h^(D+1) (D w + q w').
+  double dW_dh(double r, double h) const {
+    const double q = r / h;
+    return -sigma_ / (h_to_dim(h) * h) * (dimension_ * w(q) + q * dw_dq(q));
+  }
+
+  // The three quantities the density loop needs, from one piece lookup:
+  // W, dW/dr and dW/dh.
+  void density_terms(double r, double h_inv, double& W_out, double& dW_dh_out) const {
+    const double q = r * h_inv;
+    const double norm = sigma_ * pow_dim(h_inv);
+    int piece = 0;
+    if (q >= support_) {
+      W_out = 0.0;
+      dW_dh_out = 0.0;
+      return;
+    }
+    while (q >= knots_[piece + 1]) ++piece;
+    const double wq = horner(w_[piece], q);
+    const double dwq = horner(dw_[piece], q);
+    W_out = norm * wq;
+    dW_dh_out = -norm * h_inv * (dimension_ * wq + q * dwq);
+  }
+
+  // dW/dr / r, the factor that turns a separation vector into ∇W; finite at r = 0.
+  double gradient_factor(double r, double h_inv) const {
+    const double q = r * h_inv;
+    if (q >= support_ || r == 0.0) return 0.0;
+    int piece = 0;
+    while (q >= knots_[piece + 1]) ++piece;
+    return sigma_ * pow_dim(h_inv) * h_inv * horner(dw_[piece], q) / r;
+  }
+
+  template <int D>
+  Eigen::Matrix<double, D, 1> gradient(const Eigen::Matrix<double, D, 1>& r_ab, double h) const {
+    return gradient_factor(r_ab.norm(), 1.0 / h) * r_ab;
+  }
+
+ private:
+  using Coefficients = std::array<double, kMaxCoefficients>;
+
+  // Horner over this kernel's own degree: the bound is fixed for a whole loop.
+  double horner(const Coefficients& c, double q) const {
+    double sum = c[degree_];
+    for (int k = degree_ - 1; k >= 0; --k) sum = sum * q + c[k];
+    return sum;
+  }
+  double evaluate(double q, const std::vector<Coefficients>& pieces) const;
+  double evaluate_left(double q, const std::vector<Coefficients>& pieces) const;
+  double h_to_dim(double h) const {
+    return dimension_ == 1 ? h : (dimension_ == 2 ? h * h : h * h * h);
+  }
+  double pow_dim(double x) const { return h_to_dim(x); }
+
+  std::string name_;
+  int dimension_;
+  int degree_ = 0;
+  double support_;
+  double sigma_;
+  double std_dev_;
+  std::vector<double> knots_;
+  std::vector<Coefficients> w_, dw_, d2w_;
+};
+
+}  // namespace sph

@@ -1,0 +1,66 @@
+// The state of the gas, as a structure of arrays: one Eigen column (or row
+// of a D×N matrix) per field. Fields that only an effect needs live in
+// EffectFields and are allocated only when that effect is enabled.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+
+namespace sph {
+
+template <int D>
+using Vec = Eigen::Matrix<double, D, 1>;
+
+template <int D>
+using VecArray = Eigen::Matrix<double, D, Eigen::Dynamic>;  // column i: particle i
+
+using ScalarArray = Eigen::VectorXd;
+using IdArray = Eigen::Matrix<std::int64_t, Eigen::Dynamic, 1>;
+
+template <int D>
+struct Particles {
+  // Evolved state.
+  VecArray<D> position;
+  VecArray<D> velocity;
+  ScalarArray internal_energy;  // specific, u
+  // Fixed per particle.
+  ScalarArray mass;
+  IdArray id;
+  // Derived each evaluation.
+  ScalarArray smoothing_length;  // h (support radius H·h)
+  ScalarArray density;
+  ScalarArray pressure;
+  ScalarArray sound_speed;
+  ScalarArray omega;  // grad-h factor Ω_i (Price 2012)
+  VecArray<D> acceleration;
+  ScalarArray du_dt;
+  ScalarArray signal_velocity;  // max over neighbours, for the time step
+
+  // Optional, per effect (size 0 unless the effect is on).
+  ScalarArray alpha;         // artificial-viscosity parameter per particle
+  ScalarArray velocity_divergence;
+  ScalarArray velocity_curl;  // |∇×v|
+
+  Particles() = default;
+  explicit Particles(Eigen::Index n) { resize(n); }
+
+  Eigen::Index size() const { return mass.size(); }
+
+  void resize(Eigen::Index n) {
+    position.setZero(D, n);
+    velocity.setZero(D, n);
+    internal_energy.setZero(n);
+    mass.setZero(n);
+    id.setZero(n);
+    smoothing_length.setZero(n);
+    density.setZero(n);
+    pressure.setZero(n);
+    sound_speed.setZero(n);
+    omega.setOnes(n);
+    acceleration.setZero(D, n);
+    du_dt.setZero(n);
+    signal_velocity.setZero(n);
+  }
+};
+
+}  // namespace sph

@@ -1,0 +1,202 @@
+#include "sph/kernel.hpp"
+
+#include <algorithm>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+namespace sph {
+
+double Polynomial::operator()(double q) const {
+  double sum = 0.0;
+  for (auto it = coefficients.rbegin(); it != coefficients.rend(); ++it) sum = sum * q + *it;
+  return sum;
+}
+
+Polynomial Polynomial::derivative() const {
+  Polynomial d;
+  for (std::size_t k = 1; k < coefficients.size(); ++k)
+    d.coefficients.push_back(static_cast<double>(k) * coefficients[k]);
+  if (d.coefficients.empty()) d.coefficients.push_back(0.0);
+  return d;
+}
+
+double Polynomial::integral_times_power(int power, double a, double b) const {
+  double sum = 0.0;
+  for (std::size_t k = 0; k < coefficients.size(); ++k) {
+    const int n = static_cast<int>(k) + power + 1;
+    sum += coefficients[k] * (std::pow(b, n) - std::pow(a, n)) / n;
+  }
+  return sum;
+}
+
+Polynomial Polynomial::operator*(const Polynomial& other) const {
+  Polynomial p;
+  p.coefficients.assign(coefficients.size() + other.coefficients.size() - 1, 0.0);
+  for (std::size_t i = 0; i < coefficients.size(); ++i)
+    for (std::size_t j = 0; j < other.coefficients.size(); ++j)
+      p.coefficients[i + j] += coefficients[i] * other.coefficients[j];
+  return p;
+}
+
+Polynomial Polynomial::operator+(const Polynomial& other) const {
+  Polynomial p;
+  p.coefficients.assign(std::max(coefficients.size(), other.coefficients.size()), 0.0);
+  for (std::size_t i = 0; i < coefficients.size(); ++i) p.coefficients[i] += coefficients[i];
+  for (std::size_t i = 0; i < other.coefficients.size(); ++i)
+    p.coefficients[i] += other.coefficients[i];
+  return p;
+}
+
+Polynomial Polynomial::scaled(double factor) const {
+  Polynomial p = *this;
+  for (double& c : p.coefficients) c *= factor;
+  return p;
+}
+
+Polynomial Polynomial::power(int exponent) const {
+  Polynomial p{{1.0}};
+  for (int k = 0; k < exponent; ++k) p = p * *this;
+  return p;
+}
+
+Polynomial Polynomial::composed_linear(double offset, double slope) const {
+  const Polynomial inner{{offset, slope}};
+  Polynomial result{{0.0}};
+  for (std::size_t k = 0; k < coefficients.size(); ++k)
+    result = result + inner.power(static_cast<int>(k)).scaled(coefficients[k]);
+  return result;
+}
+
+namespace {
+
+// Surface of the unit sphere in D dimensions: the factor of the seed's rule.
+double unit_sphere_surface(int dimension) {
+  switch (dimension) {
+    case 1: return 2.0;
+    case 2: return 2.0 * std::numbers::pi;
+    default: return 4.0 * std::numbers::pi;
+  }
+}
+
+double unit_ball_volume(int dimension) {
+  return unit_sphere_surface(dimension) / dimension;
+}
+
+// A B-spline written as a sum of truncated powers  coef * (centre - q)^n,
+// each active only where centre > q (the M4/M5/M6 definitions).
+struct TruncatedPower {
+  double coefficient;
+  double centre;
+};
+
+Kernel b_spline(std::string name, int dimension, int exponent,
+                const std::vector<TruncatedPower>& terms) {
+  std::vector<double> knots{0.0};
+  for (auto it = terms.rbegin(); it != terms.rend(); ++it) knots.push_back(it->centre);
+  std::sort(knots.begin(), knots.end());
+  std::vector<Polynomial> pieces;
+  for (std::size_t k = 0; k + 1 < knots.size(); ++k) {
+    Polynomial piece{{0.0}};
+    for (const auto& term : terms) {
+      if (term.centre >= knots[k + 1]) {
+        const Polynomial bracket{{term.centre, -1.0}};
+        piece = piece + bracket.power(exponent).scaled(term.coefficient);
+      }
+    }
+    pieces.push_back(piece);
+  }
+  return Kernel(std::move(name), dimension, std::move(knots), std::move(pieces));
+}
+
+// Wendland function psi(x) = (1-x)^n * p(x) on [0, 1), used as w(q) = psi(q/2).
+Kernel wendland(std::string name, int dimension, int exponent, const Polynomial& factor) {
+  const Polynomial one_minus_x{{1.0, -1.0}};
+  const Polynomial psi = one_minus_x.power(exponent) * factor;
+  return Kernel(std::move(name), dimension, {0.0, 2.0}, {psi.composed_linear(0.0, 0.5)});
+}
+
+}  // namespace
+
+Kernel::Kernel(std::string name, int dimension, std::vector<double> knots,
+               std::vector<Polynomial> pieces)
+    : name_(std::move(name)), dimension_(dimension), knots_(std::move(knots)) {
+  if (dimension < 1 || dimension > 3)
+    throw std::invalid_argument("kernel dimension must be 1, 2 or 3");
+  if (pieces.empty() || pieces.size() + 1 != knots_.size() ||
+      static_cast<int>(pieces.size()) > kMaxPieces)
+    throw std::invalid_argument("kernel " + name_ + ": pieces and knots do not match");
+  support_ = knots_.back();
+  auto to_coefficients = [&](const Polynomial& p) {
+    if (static_cast<int>(p.coefficients.size()) > kMaxCoefficients)
+      throw std::invalid_argument("kernel " + name_ + ": degree too high");
+    Coefficients c{};
+    std::copy(p.coefficients.begin(), p.coefficients.end(), c.begin());
+    degree_ = std::max(degree_, static_cast<int>(p.coefficients.size()) - 1);
+    return c;
+  };
+  double integral = 0.0, second_moment = 0.0;
+  for (std::size_t k = 0; k < pieces.size(); ++k) {
+    const Polynomial dw = pieces[k].derivative();
+    w_.push_back(to_coefficients(pieces[k]));
+    dw_.push_back(to_coefficients(dw));
+    d2w_.push_back(to_coefficients(dw.derivative()));
+    integral += pieces[k].integral_times_power(dimension - 1, knots_[k], knots_[k + 1]);
+    second_moment += pieces[k].integral_times_power(dimension + 1, knots_[k], knots_[k + 1]);
+  }
+  // The seed's rule, term by term: 1/sigma = S_D ∫ w q^(D-1) dq.
+  sigma_ = 1.0 / (unit_sphere_surface(dimension) * integral);
+  // Per-axis variance: (1/D) ∫ |q|² W d^Dq.
+  std_dev_ = std::sqrt(sigma_ * unit_sphere_surface(dimension) * second_moment / dimension);
+}
+
+double Kernel::evaluate(double q, const std::vector<Coefficients>& pieces) const {
+  if (q < 0.0 || q >= support_) return 0.0;
+  int piece = 0;
+  while (q >= knots_[piece + 1]) ++piece;
+  return horner(pieces[piece], q);
+}
+
+double Kernel::evaluate_left(double q, const std::vector<Coefficients>& pieces) const {
+  if (q <= 0.0 || q > support_) return 0.0;
+  int piece = 0;
+  while (q > knots_[piece + 1]) ++piece;
+  return horner(pieces[piece], q);
+}
+
+double Kernel::neighbour_number(double eta) const {
+  return unit_ball_volume(dimension_) * std::pow(support_ * eta, dimension_);
+}
+
+const std::vector<std::string>& Kernel::names() {
+  static const std::vector<std::string> known{"cubic_spline", "quartic_spline", "quintic_spline",
+                                              "wendland_c2",  "wendland_c4",    "wendland_c6"};
+  return known;
+}
+
+// The registry of kernels: each entry is data (its pieces), not code.
+Kernel Kernel::from_name(std::string_view name, int dimension) {
+  if (name == "cubic_spline")  // M4, H = 2
+    return b_spline("cubic_spline", dimension, 3, {{0.25, 2.0}, {-1.0, 1.0}});
+  if (name == "quartic_spline")  // M5, H = 2.5
+    return b_spline("quartic_spline", dimension, 4, {{1.0, 2.5}, {-5.0, 1.5}, {10.0, 0.5}});
+  if (name == "quintic_spline")  // M6, H = 3
+    return b_spline("quintic_spline", dimension, 5, {{1.0, 3.0}, {-6.0, 2.0}, {15.0, 1.0}});
+  // Wendland (1995) functions; the 1D ones differ from the 2D/3D ones.
+  const bool one_d = dimension == 1;
+  if (name == "wendland_c2")
+    return one_d ? wendland("wendland_c2", dimension, 3, Polynomial{{1.0, 3.0}})
+                 : wendland("wendland_c2", dimension, 4, Polynomial{{1.0, 4.0}});
+  if (name == "wendland_c4")
+    return one_d ? wendland("wendland_c4", dimension, 5, Polynomial{{1.0, 5.0, 8.0}})
+                 : wendland("wendland_c4", dimension, 6, Polynomial{{1.0, 6.0, 35.0 / 3.0}});
+  if (name == "wendland_c6")
+    return one_d ? wendland("wendland_c6", dimension, 7, Polynomial{{1.0, 7.0, 19.0, 21.0}})
+                 : wendland("wendland_c6", dimension, 8, Polynomial{{1.0, 8.0, 25.0, 32.0}});
+  std::ostringstream message;
+  message << "unknown kernel '" << name << "'; known kernels:";
+  for (const auto& known : names()) message << ' ' << known;
+  throw std::invalid_argument(message.str());
+}
+
+}  // namespace sph

@@ -1,0 +1,16 @@
+# One GoogleTest executable per folder; ctest labels follow the folder
+# (unit, regression, stability) so `ctest -L unit` runs one kind.
+include(GoogleTest)
+foreach(kind unit regression stability)
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${kind}/*.cpp)
+  if(sources)
+    add_executable(test_${kind} ${sources})
+    target_link_libraries(test_${kind} PRIVATE sphlib GTest::gtest GTest::gtest_main)
+    target_compile_definitions(test_${kind} PRIVATE
+      SPH_BINARY="$<TARGET_FILE:sph>"
+      SPH_PYTHON_TOOLS="${CMAKE_SOURCE_DIR}/tools")
+    add_dependencies(test_${kind} sph)
+    gtest_discover_tests(test_${kind} PROPERTIES LABELS ${kind} DISCOVERY_TIMEOUT 60
+                         WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+  endif()
+endforeach()

@@ -1,0 +1,56 @@
+# Shared set-up for tools/run and tools/check: make sure Debian's packages are
+# present, then configure and build. Sourced, not run.
+set -euo pipefail
+
+SPH_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
+SPH_PACKAGES=(cmake g++ make libeigen3-dev libhdf5-dev libsundials-dev libtomlplusplus-dev
+              libgtest-dev libbenchmark-dev libcli11-dev
+              python3 python3-h5py python3-numpy python3-matplotlib)
+
+sph_install_packages() {
+  local missing=()
+  for pkg in "$@"; do
+    if ! dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed"; then
+      missing+=("$pkg")
+    fi
+  done
+  [[ ${#missing[@]} -eq 0 ]] && return 0
+  if [[ $(id -u) -ne 0 ]]; then
+    echo "Missing Debian packages. Install them with:" >&2
+    echo "  sudo apt-get update && sudo apt-get install -y ${missing[*]}" >&2
+    exit 1
+  fi
+  echo "Installing Debian packages: ${missing[*]}"
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
+
+# sph_build BUILD_DIR [cmake options...]: configure once, then build incrementally.
+sph_build() {
+  local dir="$1"; shift
+  if [[ ! -f "$dir/CMakeCache.txt" ]]; then
+    cmake -S "$SPH_ROOT" -B "$dir" "$@" >/dev/null
+  fi
+  if ! cmake --build "$dir" --parallel "$(nproc)" >"$dir/build.log" 2>&1; then
+    grep -E -A5 'error|Error' "$dir/build.log" | head -60 >&2
+    echo "build failed; full log: $dir/build.log" >&2
+    exit 1
+  fi
+  grep -E 'warning:' "$dir/build.log" >&2 || true
+}
+
+# The Debian interpreter sees python3-h5py; a pyenv python3 first on PATH may not.
+sph_python() {
+  local candidate
+  for candidate in /usr/bin/python3 python3; do
+    if command -v "$candidate" >/dev/null 2>&1 &&
+       "$candidate" -c "import h5py, numpy, matplotlib" >/dev/null 2>&1; then
+      command -v "$candidate"
+      return 0
+    fi
+  done
+  echo "No Python interpreter can import h5py, numpy and matplotlib;" \
+       "install python3-h5py python3-numpy python3-matplotlib" >&2
+  return 1
+}
