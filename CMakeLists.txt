@@ -27,7 +27,9 @@ find_package(benchmark QUIET)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(CMAKE_BUILD_TYPE STREQUAL "Release" AND SPH_NATIVE AND NOT SPH_SANITIZE)
-  add_compile_options(-march=native)
+  # GCC 12 reports false -Wmaybe-uninitialized inside Eigen's AVX-512
+  # reductions (avx512fintrin.h); the warning stays on for other builds.
+  add_compile_options(-march=native -Wno-maybe-uninitialized)
 endif()
 if(SPH_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

@@ -1,3 +1,223 @@
-// Placeholder until the command line lands (issue 2 work in progress).
-#include <cstdio>
-int main() { std::puts("sph: command line not built yet"); return 1; }
+// The `sph` command line: run named scenes, compare snapshots with exact
+// solutions, list scenes and kernels. Parsing is CLI11's; every command
+// returns 0 on success, 2 for bad input (scene, arguments), 1 for a run that
+// failed (non-physical state, unreadable snapshot).
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "sph/config.hpp"
+#include "sph/kernel.hpp"
+#include "sph/problems.hpp"
+#include "sph/scene.hpp"
+#include "sph/simulation.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string json_number(double x) {
+  if (!std::isfinite(x)) return "null";
+  std::ostringstream out;
+  out << std::setprecision(17) << x;
+  return out.str();
+}
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out + "\"";
+}
+
+int command_kernels(const std::string& format, double eta) {
+  if (format == "json") {
+    std::cout << "[\n";
+    bool first = true;
+    for (const auto& name : sph::Kernel::names()) {
+      for (int d = 1; d <= 3; ++d) {
+        const sph::Kernel k = sph::Kernel::from_name(name, d);
+        std::cout << (first ? "" : ",\n") << "  {\"name\": " << json_string(name)
+                  << ", \"dimension\": " << d << ", \"support\": " << json_number(k.support())
+                  << ", \"normalisation\": " << json_number(k.normalisation())
+                  << ", \"standard_deviation\": " << json_number(k.standard_deviation())
+                  << ", \"eta\": " << json_number(eta)
+                  << ", \"neighbours\": " << json_number(k.neighbour_number(eta)) << "}";
+        first = false;
+      }
+    }
+    std::cout << "\n]\n";
+    return 0;
+  }
+  std::cout << "Kernels W(r,h) = sigma/h^D w(r/h), support H*h; neighbours for eta = " << eta
+            << "\n\n";
+  std::cout << std::left << std::setw(16) << "name" << std::right << std::setw(4) << "D"
+            << std::setw(8) << "H" << std::setw(22) << "sigma" << std::setw(14) << "std.dev/h"
+            << std::setw(12) << "neighbours" << "\n";
+  for (const auto& name : sph::Kernel::names()) {
+    for (int d = 1; d <= 3; ++d) {
+      const sph::Kernel k = sph::Kernel::from_name(name, d);
+      std::cout << std::left << std::setw(16) << name << std::right << std::setw(4) << d
+                << std::setw(8) << k.support() << std::setw(22) << std::setprecision(15)
+                << k.normalisation() << std::setw(14) << std::setprecision(6)
+                << k.standard_deviation() << std::setw(12) << std::setprecision(4)
+                << k.neighbour_number(eta) << "\n";
+    }
+  }
+  return 0;
+}
+
+int command_list() {
+  std::vector<fs::path> files;
+  const fs::path dir = sph::problems_directory();
+  if (fs::is_directory(dir))
+    for (const auto& entry : fs::directory_iterator(dir))
+      if (entry.path().extension() == ".toml") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  std::cout << "Scenes in " << dir.string() << ":\n";
+  for (const auto& file : files) {
+    std::string description;
+    try {
+      const sph::Scene scene = sph::load_scene(file);
+      description = scene.config.string("problem.description");
+      if (description.empty()) description = scene.generator;
+    } catch (const std::exception& e) {
+      description = std::string("(invalid: ") + e.what() + ")";
+    }
+    std::cout << "  " << std::left << std::setw(14) << file.stem().string() << description << "\n";
+  }
+  return 0;
+}
+
+void print_comparison(const sph::Comparison& c) {
+  std::cout << "Error against the exact solution (" << c.region << "):\n";
+  for (const auto& m : c.metrics)
+    std::cout << "  " << std::left << std::setw(28) << m.name << std::right << std::setw(14)
+              << std::setprecision(6) << m.value << "   " << m.description << "\n";
+}
+
+int command_run(const std::string& scene_arg, const std::vector<std::string>& sets,
+                std::string out, bool overwrite, bool dry_run, bool quiet,
+                const std::string& restart) {
+  const fs::path file = sph::find_scene_file(scene_arg);
+  const sph::Scene scene = sph::load_scene(file, sets);
+  if (dry_run) {
+    std::cout << "# Resolved scene '" << scene.name << "' from " << file.string() << "\n"
+              << scene.config.to_toml() << "\n";
+    return 0;
+  }
+  sph::RunOptions options;
+  options.out_dir = out.empty() ? fs::path("output") / scene.name : fs::path(out);
+  options.overwrite = overwrite;
+  options.quiet = quiet;
+  if (!restart.empty()) options.restart = fs::path(restart);
+  const sph::RunResult r = sph::run_scene(scene, options);
+  std::cout << "Scene '" << scene.name << "': " << r.particles << " particles, " << scene.dimension
+            << "D, " << r.steps << " steps to t = " << r.end_time << "\n";
+  std::cout << "Wall time " << std::setprecision(4) << r.wall_seconds << " s";
+  for (const auto& [name, value] : r.counters) std::cout << ", " << name << " " << value;
+  std::cout << "\n";
+  std::cout << "Conservation: total energy " << std::setprecision(3) << r.energy_error
+            << " relative, momentum " << r.momentum_error << " relative\n";
+  if (r.comparison) print_comparison(*r.comparison);
+  std::cout << "Output in " << options.out_dir.string() << " (" << r.snapshots.size()
+            << " snapshots, statistics.csv, summary.json)\n";
+  return 0;
+}
+
+int command_compare(const std::string& snapshot, const std::string& format,
+                    const std::string& profile, int samples) {
+  std::optional<fs::path> profile_path;
+  if (!profile.empty()) profile_path = fs::path(profile);
+  const sph::SnapshotComparison c = sph::compare_snapshot(snapshot, profile_path, samples);
+  if (format == "json") {
+    std::cout << "{\"snapshot\": " << json_string(snapshot) << ", \"scene\": "
+              << json_string(c.scene_name) << ", \"generator\": " << json_string(c.generator)
+              << ", \"dimension\": " << c.dimension << ", \"time\": " << json_number(c.time)
+              << ", \"particles\": " << c.particles << ", \"exact_solution\": "
+              << (c.comparison ? "true" : "false");
+    if (c.comparison) {
+      std::cout << ", \"region\": " << json_string(c.comparison->region) << ", \"errors\": {";
+      for (std::size_t k = 0; k < c.comparison->metrics.size(); ++k)
+        std::cout << (k ? ", " : "") << json_string(c.comparison->metrics[k].name) << ": "
+                  << json_number(c.comparison->metrics[k].value);
+      std::cout << "}";
+    }
+    std::cout << "}\n";
+  } else {
+    std::cout << snapshot << ": scene '" << c.scene_name << "' (" << c.generator << ", "
+              << c.dimension << "D, " << c.particles << " particles) at t = " << c.time << "\n";
+    if (c.comparison) print_comparison(*c.comparison);
+  }
+  if (!c.comparison) {
+    std::cerr << "problem '" << c.generator << "' has no exact solution to compare with\n";
+    return 3;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"sph: smoothed particle hydrodynamics for standard gas-dynamics problems"};
+  app.set_version_flag("--version", std::string("sph ") + SPH_VERSION);
+  app.require_subcommand(1);
+
+  auto* kernels = app.add_subcommand("kernels", "list every kernel and dimension");
+  std::string kernels_format = "table";
+  double eta = 1.2;
+  kernels->add_option("--format", kernels_format, "table or json")
+      ->check(CLI::IsMember({"table", "json"}));
+  kernels->add_option("--eta", eta, "h = eta (m/rho)^(1/D), for the neighbour number")
+      ->check(CLI::PositiveNumber);
+
+  auto* list = app.add_subcommand("list", "the named scenes in problems/");
+
+  auto* run = app.add_subcommand("run", "run a scene (a TOML file or a name in problems/)");
+  std::string scene_arg, out, restart;
+  std::vector<std::string> sets;
+  bool overwrite = false, dry_run = false, quiet = false;
+  run->add_option("scene", scene_arg, "scene file or name")->required();
+  run->add_option("--set", sets, "override a key: --set table.key=value (TOML value)");
+  run->add_option("--out", out, "output folder (default output/SCENE)");
+  run->add_flag("--overwrite", overwrite, "replace the results in an existing output folder");
+  run->add_flag("--dry-run", dry_run, "print the resolved scene and exit");
+  run->add_flag("--quiet", quiet, "no progress line");
+  run->add_option("--restart", restart, "continue from this snapshot");
+
+  auto* compare = app.add_subcommand("compare", "error of a snapshot against the exact solution");
+  std::string snapshot, compare_format = "table", profile;
+  int samples = 1000;
+  compare->add_option("snapshot", snapshot, "snapshot file")->required();
+  compare->add_option("--format", compare_format, "table or json")
+      ->check(CLI::IsMember({"table", "json"}));
+  compare->add_option("--profile", profile, "also write the exact profile as CSV to this file");
+  compare->add_option("--samples", samples, "points in the exact profile")
+      ->check(CLI::PositiveNumber);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+
+  try {
+    if (*kernels) return command_kernels(kernels_format, eta);
+    if (*list) return command_list();
+    if (*run) return command_run(scene_arg, sets, out, overwrite, dry_run, quiet, restart);
+    if (*compare) return command_compare(snapshot, compare_format, profile, samples);
+  } catch (const sph::ConfigError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}

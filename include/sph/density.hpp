@@ -1,0 +1,48 @@
+// Density by summation with adaptive smoothing lengths (grad-h SPH,
+// Price 2012, J. Comput. Phys. 231, 759, section 4.2):
+//   rho_i = Σ_j m_j W(r_ij, h_i)   (self term included)
+//   h_i   = eta (m_i / rho_i)^(1/D)
+// solved per particle by Newton–Raphson on f(h) = rho(h) - m_i (eta/h)^D,
+// safeguarded by bisection: rho(h) h^D grows monotonically with h, so the sign
+// of f brackets the unique root. Also stores the grad-h term
+//   Omega_i = 1 + h_i / (D rho_i) Σ_j m_j ∂W(r_ij, h_i)/∂h_i.
+// The cell list is rebuilt, never a neighbour missed, when h outgrows it.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "sph/domain.hpp"
+#include "sph/kernel.hpp"
+#include "sph/neighbours.hpp"
+#include "sph/particles.hpp"
+
+namespace sph {
+
+struct DensitySettings {
+  double eta = 1.2;
+  double tolerance = 1e-6;  // relative change in h that counts as converged
+  int max_iterations = 50;
+};
+
+// A particle whose smoothing length cannot be found: names it and why.
+class DensityError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct DensityStatistics {
+  std::int64_t iterations = 0;         // Newton/bisection steps over all particles
+  std::int64_t kernel_evaluations = 0;  // pair evaluations over all iterations
+  int cell_rebuilds = 0;
+};
+
+// Updates smoothing_length (the initial values are the starting guesses;
+// zero or negative means "guess from the particle spacing"), density and
+// omega. Builds `cells` so that cells.max_radius() >= H * max h on return.
+template <int D>
+DensityStatistics compute_density(Particles<D>& particles, const Domain<D>& domain,
+                                  const Kernel& kernel, const DensitySettings& settings,
+                                  CellList<D>& cells);
+
+}  // namespace sph

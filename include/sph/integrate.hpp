@@ -1,0 +1,66 @@
+// Time integration behind one interface: leapfrog kick–drift–kick (the
+// default) and SUNDIALS ARKODE ERKStep (arkode.hpp). Both call the same
+// RightHandSide; both take one step at a time toward a stop time that they
+// never pass, so output times are hit exactly.
+//
+// One virtual call per step is the only indirection; the pair loops are below.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "sph/right_hand_side.hpp"
+
+namespace sph {
+
+template <int D>
+class Integrator {
+ public:
+  virtual ~Integrator() = default;
+  // Prepares to integrate from `time`: evaluates the right-hand side.
+  virtual void initialise(Particles<D>& particles, double time) = 0;
+  // Takes one step, not past t_stop; returns the new time.
+  virtual double step(Particles<D>& particles, double time, double t_stop) = 0;
+  // The step the integrator would take next (for progress and statistics).
+  virtual double last_step() const = 0;
+  // Named counters for the run summary (steps, right-hand-side evaluations...).
+  virtual std::vector<std::pair<std::string, double>> counters() const = 0;
+};
+
+// Kick–drift–kick:
+//   v½ = v + ½dt a,  u½ = u + ½dt du/dt
+//   x' = x + dt v½
+//   a', du'/dt at (x', v½ + ½dt a, u½ + ½dt du/dt)   (predicted v, u)
+//   v' = v½ + ½dt a',  u' = u½ + ½dt du'/dt
+// With a(x) only (isothermal, no dissipation) it is exactly time reversible.
+// A positive fixed_dt replaces the adaptive step.
+template <int D>
+class Leapfrog final : public Integrator<D> {
+ public:
+  Leapfrog(RightHandSide<D>& rhs, TimeStepSettings settings, double fixed_dt = 0.0);
+  void initialise(Particles<D>& particles, double time) override;
+  double step(Particles<D>& particles, double time, double t_stop) override;
+  double last_step() const override { return last_dt_; }
+  std::vector<std::pair<std::string, double>> counters() const override;
+
+ private:
+  RightHandSide<D>& rhs_;
+  TimeStepSettings settings_;
+  double fixed_dt_;
+  double last_dt_ = 0.0;
+  double min_dt_ = 0.0, max_dt_ = 0.0;
+  std::int64_t steps_ = 0;
+  VecArray<D> v_half_;
+  ScalarArray u_half_;
+};
+
+}  // namespace sph
+
+namespace sph {
+struct Scene;
+// The integrator a scene names (integrator.name), driving `rhs`.
+template <int D>
+std::unique_ptr<Integrator<D>> make_integrator(const Scene& scene, RightHandSide<D>& rhs);
+}  // namespace sph

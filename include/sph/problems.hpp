@@ -1,0 +1,102 @@
+// Named problem generators. A scene's problem.generator picks one; the
+// generator declares its own problem.* keys, builds the initial particles and
+// box, and, when an exact solution exists, measures a state's error against
+// it. Generators contain no physics (Athena++'s pgen rule): they only read
+// their parameters and fill the initial state.
+//
+// All generators are listed by name in one file, src/problems/registry.cpp.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sph/config.hpp"
+#include "sph/domain.hpp"
+#include "sph/particles.hpp"
+
+namespace sph {
+
+struct Scene;
+
+template <int D>
+struct InitialState {
+  Particles<D> particles;
+  Domain<D> domain;
+};
+
+struct ErrorMetric {
+  std::string name;   // e.g. "L1_density"
+  double value;
+  std::string description;
+};
+
+struct Comparison {
+  std::vector<ErrorMetric> metrics;
+  std::string region;  // where the comparison was made, in words
+};
+
+// An exact profile sampled for plotting: a coordinate and named columns.
+struct ExactProfile {
+  std::string coordinate;  // "x" or "r"
+  std::vector<std::string> columns;
+  std::vector<std::vector<double>> rows;
+};
+
+struct ProblemGenerator {
+  std::string name;
+  std::string description;
+  Schema (*keys)();
+  InitialState<1> (*generate_1d)(const Scene&);
+  InitialState<2> (*generate_2d)(const Scene&);
+  InitialState<3> (*generate_3d)(const Scene&);
+  // Null when there is no exact solution.
+  Comparison (*compare_1d)(const Scene&, const Particles<1>&, const Domain<1>&, double) = nullptr;
+  Comparison (*compare_2d)(const Scene&, const Particles<2>&, const Domain<2>&, double) = nullptr;
+  Comparison (*compare_3d)(const Scene&, const Particles<3>&, const Domain<3>&, double) = nullptr;
+  ExactProfile (*profile)(const Scene&, double time, int samples) = nullptr;
+};
+
+// Fills a ProblemGenerator from a struct with static members name,
+// description, keys(), generate<D>(), and optionally compare<D>() and
+// profile().
+template <class P>
+ProblemGenerator make_generator() {
+  ProblemGenerator g{P::name, P::description, &P::keys,
+                     &P::template generate<1>, &P::template generate<2>,
+                     &P::template generate<3>};
+  if constexpr (requires { &P::template compare<1>; }) {
+    g.compare_1d = &P::template compare<1>;
+    g.compare_2d = &P::template compare<2>;
+    g.compare_3d = &P::template compare<3>;
+    g.profile = &P::profile;
+  }
+  return g;
+}
+
+const std::vector<ProblemGenerator>& problem_generators();
+std::vector<std::string> problem_generator_names();
+// Throws ConfigError listing the known generators.
+const ProblemGenerator& find_generator(const std::string& name);
+
+template <int D>
+InitialState<D> generate_initial_state(const Scene& scene);
+
+// nullopt when the generator has no exact solution.
+template <int D>
+std::optional<Comparison> compare_with_exact(const Scene& scene, const Particles<D>& particles,
+                                             const Domain<D>& domain, double time);
+
+// Lattice helpers for generators: positions of a regular lattice filling
+// [lower, upper) with `counts` points per axis, offset by half a spacing.
+template <int D>
+VecArray<D> regular_lattice(const Vec<D>& lower, const Vec<D>& upper,
+                            const Eigen::Matrix<int, D, 1>& counts);
+
+// Moves every particle by a uniform random offset of up to `fraction` of
+// `spacing` per axis (fixed seed), then wraps into the domain.
+template <int D>
+void jitter_positions(Particles<D>& particles, const Domain<D>& domain, double fraction,
+                      double spacing, long seed);
+
+}  // namespace sph

@@ -1,0 +1,88 @@
+// The right-hand side of the equations of motion, the one object both
+// integrators call: given positions, velocities and internal energies, it
+// recomputes neighbours, density and h, pressure, and then accelerations and
+// du/dt with the enabled effects. Physics never sees the time step here; the
+// integrators own it (PySPH's rule).
+//
+// It holds its workspace (cell list, neighbour list, effect scratch arrays),
+// so one evaluation allocates nothing once the sizes have settled. It holds
+// no global state: a future domain owns one.
+#pragma once
+
+#include <cstdint>
+
+#include "sph/density.hpp"
+#include "sph/domain.hpp"
+#include "sph/effects.hpp"
+#include "sph/eos.hpp"
+#include "sph/kernel.hpp"
+#include "sph/neighbours.hpp"
+#include "sph/particles.hpp"
+
+namespace sph {
+
+struct TimeStepSettings {
+  double cfl = 0.3;           // C_cour in dt = C_cour h / v_sig
+  double force_factor = 0.25;  // C_force in dt = C_force sqrt(h / |a|)
+};
+
+// A non-physical state (NaN, ρ <= 0, u < 0): names the particle.
+class StateError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+template <int D>
+class RightHandSide {
+ public:
+  RightHandSide(Domain<D> domain, Kernel kernel, DensitySettings density, EquationOfState eos,
+                EffectSettings effects);
+
+  // Fills smoothing_length (starting from the current values), density,
+  // omega, pressure, sound_speed, acceleration, du_dt, signal_velocity.
+  void evaluate(Particles<D>& particles);
+
+  // Global step: min over particles of the Courant and force criteria.
+  double time_step(const Particles<D>& particles, const TimeStepSettings& settings) const;
+
+  // Work done between steps by effects with their own state (the viscosity
+  // switch). dt may be negative when integrating backwards.
+  void end_of_step(Particles<D>& particles, double dt);
+
+  // Throws StateError naming the first bad particle.
+  void check_state(const Particles<D>& particles, double time, std::int64_t step) const;
+
+  const Domain<D>& domain() const { return domain_; }
+  const Kernel& kernel() const { return kernel_; }
+  const EquationOfState& eos() const { return eos_; }
+  const EffectSettings& effects() const { return effects_; }
+  const NeighbourList& neighbours() const { return neighbours_; }
+  const DensityStatistics& last_density_statistics() const { return density_stats_; }
+  std::int64_t evaluations() const { return evaluations_; }
+  std::int64_t pair_interactions() const { return pair_interactions_; }
+
+ private:
+  Domain<D> domain_;
+  Kernel kernel_;
+  DensitySettings density_settings_;
+  EquationOfState eos_;
+  EffectSettings effects_;
+  CellList<D> cells_;
+  NeighbourList neighbours_;
+  ScalarArray alpha_effective_;
+  DensityStatistics density_stats_;
+  std::int64_t evaluations_ = 0;
+  std::int64_t pair_interactions_ = 0;
+};
+
+// Conserved totals of a state, for statistics and tests.
+struct Totals {
+  double mass = 0, kinetic = 0, thermal = 0, potential = 0;
+  std::array<double, 3> momentum{0, 0, 0};
+  double total_energy() const { return kinetic + thermal + potential; }
+};
+
+template <int D>
+Totals compute_totals(const Particles<D>& particles, const EffectSettings& effects);
+
+}  // namespace sph

@@ -1,0 +1,140 @@
+#include "sph/hydro.hpp"
+
+#include <Eigen/Geometry>
+#include <omp.h>
+
+namespace sph {
+
+namespace {
+
+// One neighbour loop with the enabled pair effects compiled in.
+//  - artificial viscosity: Monaghan (1997) signal-velocity form,
+//      Π_ij = -α_ij v_sig w_ij / ρ̄_ij  for w_ij = v_ij·r̂_ij < 0,
+//      v_sig = ½ (c_i + c_j - β w_ij),  α_ij = ½ (α_i + α_j),
+//    with the kernel gradient averaged over h_i and h_j; heating ½ Π v_ij·∇W̄.
+//  - artificial conductivity: Price (2008, J. Comput. Phys. 227, 10040) eq. 28,
+//      du_i += Σ_j m_j α_u v_sig^u (u_i - u_j) / ρ̄_ij  r̂_ij·∇W̄_ij,
+//      v_sig^u = sqrt(|P_i - P_j| / ρ̄_ij).
+template <int D, bool Viscosity, bool Conductivity>
+void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
+                const NeighbourList& list, const PairEffectInputs& inputs) {
+  const Eigen::Index n = p.size();
+  const double beta = inputs.beta;
+  const double alpha_u = inputs.alpha_u;
+  const ScalarArray* alpha = inputs.alpha;
+#pragma omp parallel for schedule(dynamic, 64)
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Vec<D> xi = p.position.col(i);
+    const Vec<D> vi = p.velocity.col(i);
+    const double hi_inv = 1.0 / p.smoothing_length[i];
+    const double rhoi = p.density[i];
+    const double Ai = p.pressure[i] / (p.omega[i] * rhoi * rhoi);
+    const double ci = p.sound_speed[i];
+    const double ui = p.internal_energy[i];
+    const double Pi = p.pressure[i];
+    double alphai = 0.0;
+    if constexpr (Viscosity) alphai = (*alpha)[i];
+    Vec<D> acc = Vec<D>::Zero();
+    double du = 0.0;
+    double vsig_max = ci;
+    for (std::int64_t s = list.offset[i]; s < list.offset[i + 1]; ++s) {
+      const std::int32_t j = list.index[s];
+      const Vec<D> dx = domain.separation(xi, p.position.col(j));
+      const double r = dx.norm();
+      const double hj_inv = 1.0 / p.smoothing_length[j];
+      const double Fi = kernel.gradient_factor(r, hi_inv);
+      const double Fj = kernel.gradient_factor(r, hj_inv);
+      const double rhoj = p.density[j];
+      const double Aj = p.pressure[j] / (p.omega[j] * rhoj * rhoj);
+      const double mj = p.mass[j];
+      const Vec<D> vij = vi - p.velocity.col(j);
+      const double vdotr = vij.dot(dx);
+      const double cj = p.sound_speed[j];
+      // Pressure pair term and the matching energy term.
+      acc -= (mj * (Ai * Fi + Aj * Fj)) * dx;
+      du += mj * Ai * Fi * vdotr;
+      const double w = r > 0.0 ? vdotr / r : 0.0;
+      const double approach = w < 0.0 ? -w : 0.0;
+      vsig_max = std::max(vsig_max, 0.5 * (ci + cj) + 2.0 * approach);
+      if constexpr (Viscosity || Conductivity) {
+        const double F_mean = 0.5 * (Fi + Fj);
+        const double rho_mean = 0.5 * (rhoi + rhoj);
+        if constexpr (Viscosity) {
+          const double alpha_ij = 0.5 * (alphai + (*alpha)[j]);
+          const double vsig = 0.5 * (ci + cj + beta * approach);
+          const double Pi_ij = alpha_ij * vsig * approach / rho_mean;  // = -α v_sig w / ρ̄
+          acc -= (mj * Pi_ij * F_mean) * dx;
+          du += 0.5 * mj * Pi_ij * F_mean * vdotr;
+        }
+        if constexpr (Conductivity) {
+          const double vsig_u = std::sqrt(std::abs(Pi - p.pressure[j]) / rho_mean);
+          du += mj * alpha_u * vsig_u * (ui - p.internal_energy[j]) / rho_mean * F_mean * r;
+        }
+      }
+    }
+    p.acceleration.col(i) = acc;
+    p.du_dt[i] = du;
+    p.signal_velocity[i] = vsig_max;
+  }
+}
+
+}  // namespace
+
+template <int D>
+void compute_forces(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
+                    const NeighbourList& list, const EffectSettings& effects,
+                    const PairEffectInputs& inputs) {
+  if (effects.viscosity && effects.conductivity)
+    force_loop<D, true, true>(p, domain, kernel, list, inputs);
+  else if (effects.viscosity)
+    force_loop<D, true, false>(p, domain, kernel, list, inputs);
+  else if (effects.conductivity)
+    force_loop<D, false, true>(p, domain, kernel, list, inputs);
+  else
+    force_loop<D, false, false>(p, domain, kernel, list, inputs);
+}
+
+template <int D>
+void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
+                                const NeighbourList& list) {
+  const Eigen::Index n = p.size();
+  p.velocity_divergence.resize(n);
+  p.velocity_curl.resize(n);
+#pragma omp parallel for schedule(dynamic, 64)
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Vec<D> xi = p.position.col(i);
+    const Vec<D> vi = p.velocity.col(i);
+    const double hi_inv = 1.0 / p.smoothing_length[i];
+    double div = 0.0;
+    Eigen::Vector3d curl = Eigen::Vector3d::Zero();
+    for (std::int64_t s = list.offset[i]; s < list.offset[i + 1]; ++s) {
+      const std::int32_t j = list.index[s];
+      const Vec<D> dx = domain.separation(xi, p.position.col(j));
+      const double F = kernel.gradient_factor(dx.norm(), hi_inv);
+      const Vec<D> vij = vi - p.velocity.col(j);
+      div += p.mass[j] * F * vij.dot(dx);
+      if constexpr (D >= 2) {
+        Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();
+        a.head<D>() = vij;
+        b.head<D>() = dx;
+        curl += p.mass[j] * F * a.cross(b);
+      }
+    }
+    const double norm = 1.0 / (p.omega[i] * p.density[i]);
+    p.velocity_divergence[i] = -norm * div;
+    p.velocity_curl[i] = norm * curl.norm();
+  }
+}
+
+#define SPH_INSTANTIATE(D)                                                                     \
+  template void compute_forces<D>(Particles<D>&, const Domain<D>&, const Kernel&,              \
+                                  const NeighbourList&, const EffectSettings&,                 \
+                                  const PairEffectInputs&);                                    \
+  template void compute_velocity_gradients<D>(Particles<D>&, const Domain<D>&, const Kernel&, \
+                                              const NeighbourList&);
+SPH_INSTANTIATE(1)
+SPH_INSTANTIATE(2)
+SPH_INSTANTIATE(3)
+#undef SPH_INSTANTIATE
+
+}  // namespace sph

@@ -1,0 +1,63 @@
+#include <cmath>
+#include <limits>
+
+#include "sph/integrate.hpp"
+
+namespace sph {
+
+template <int D>
+Leapfrog<D>::Leapfrog(RightHandSide<D>& rhs, TimeStepSettings settings, double fixed_dt)
+    : rhs_(rhs), settings_(settings), fixed_dt_(fixed_dt) {}
+
+template <int D>
+void Leapfrog<D>::initialise(Particles<D>& p, double /*time*/) {
+  rhs_.evaluate(p);
+}
+
+template <int D>
+double Leapfrog<D>::step(Particles<D>& p, double time, double t_stop) {
+  const double direction = t_stop >= time ? 1.0 : -1.0;
+  double dt = fixed_dt_ > 0.0 ? fixed_dt_ : rhs_.time_step(p, settings_);
+  const double remaining = std::abs(t_stop - time);
+  // Land on t_stop exactly; avoid a sliver of a step just before it.
+  if (dt >= remaining * (1.0 - 1e-12))
+    dt = remaining;
+  else if (fixed_dt_ <= 0.0 && dt > 0.5 * remaining)
+    dt = 0.5 * remaining;
+  dt *= direction;
+  const double half = 0.5 * dt;
+
+  v_half_ = p.velocity + half * p.acceleration;
+  u_half_ = p.internal_energy + half * p.du_dt;
+  p.position += dt * v_half_;
+  for (Eigen::Index i = 0; i < p.size(); ++i) rhs_.domain().wrap(p.position.col(i));
+  // Predicted v and u at the end of the step feed the velocity- and
+  // energy-dependent terms of the new evaluation.
+  p.velocity = v_half_ + half * p.acceleration;
+  p.internal_energy = u_half_ + half * p.du_dt;
+  rhs_.evaluate(p);
+  p.velocity = v_half_ + half * p.acceleration;
+  p.internal_energy = u_half_ + half * p.du_dt;
+  rhs_.end_of_step(p, dt);
+
+  const double taken = std::abs(dt);
+  last_dt_ = taken;
+  min_dt_ = steps_ == 0 ? taken : std::min(min_dt_, taken);
+  max_dt_ = std::max(max_dt_, taken);
+  ++steps_;
+  return remaining == std::abs(dt) ? t_stop : time + dt;
+}
+
+template <int D>
+std::vector<std::pair<std::string, double>> Leapfrog<D>::counters() const {
+  return {{"steps", static_cast<double>(steps_)},
+          {"rhs_evaluations", static_cast<double>(rhs_.evaluations())},
+          {"min_step", min_dt_},
+          {"max_step", max_dt_}};
+}
+
+template class Leapfrog<1>;
+template class Leapfrog<2>;
+template class Leapfrog<3>;
+
+}  // namespace sph

@@ -1,0 +1,391 @@
+#include "sph/config.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+namespace sph {
+
+namespace {
+
+std::string type_name(ValueType type) {
+  switch (type) {
+    case ValueType::integer: return "an integer";
+    case ValueType::real: return "a number";
+    case ValueType::boolean: return "true or false";
+    case ValueType::string: return "a string";
+    case ValueType::real_list: return "a list of numbers";
+    case ValueType::string_list: return "a list of strings";
+  }
+  return "?";
+}
+
+std::string where(const toml::source_region& region, const std::string& fallback) {
+  std::ostringstream out;
+  const std::string file = region.path ? *region.path : fallback;
+  out << file;
+  if (region.begin.line > 0) out << ':' << region.begin.line;
+  return out.str();
+}
+
+std::string join(const std::vector<std::string>& words, const char* separator = ", ") {
+  std::string out;
+  for (std::size_t i = 0; i < words.size(); ++i) out += (i ? separator : "") + words[i];
+  return out;
+}
+
+std::string format_number(double x) {
+  std::ostringstream out;
+  out.precision(17);
+  out << x;
+  return out.str();
+}
+
+std::string allowed_range(const KeySpec& spec) {
+  std::ostringstream out;
+  const bool has_min = std::isfinite(spec.minimum), has_max = std::isfinite(spec.maximum);
+  if (has_min && has_max)
+    out << (spec.minimum_exclusive ? "greater than " : "at least ") << format_number(spec.minimum)
+        << " and at most " << format_number(spec.maximum);
+  else if (has_min)
+    out << (spec.minimum_exclusive ? "greater than " : "at least ") << format_number(spec.minimum);
+  else if (has_max)
+    out << "at most " << format_number(spec.maximum);
+  return out.str();
+}
+
+const KeySpec* find_spec(const Schema& schema, const std::string& path) {
+  for (const auto& spec : schema)
+    if (spec.path == path) return &spec;
+  return nullptr;
+}
+
+bool is_table_prefix(const Schema& schema, const std::string& path) {
+  const std::string prefix = path + ".";
+  return std::any_of(schema.begin(), schema.end(),
+                     [&](const KeySpec& s) { return s.path.rfind(prefix, 0) == 0; });
+}
+
+std::vector<std::string> known_paths(const Schema& schema) {
+  std::vector<std::string> paths;
+  for (const auto& spec : schema) paths.push_back(spec.path);
+  return paths;
+}
+
+// Checks one value against its spec; returns an error message or "".
+std::string check_value(const toml::node& value, const KeySpec& spec) {
+  auto in_range = [&](double x) {
+    if (std::isnan(x)) return false;
+    if (spec.minimum_exclusive ? !(x > spec.minimum) : !(x >= spec.minimum)) return false;
+    return x <= spec.maximum;
+  };
+  auto check_choice = [&](const std::string& s) -> std::string {
+    if (spec.choices.empty() ||
+        std::find(spec.choices.begin(), spec.choices.end(), s) != spec.choices.end())
+      return "";
+    std::string message = "'" + s + "' is not allowed; choose one of: " + join(spec.choices);
+    const std::string close = nearest(s, spec.choices);
+    if (!close.empty()) message += " (did you mean '" + close + "'?)";
+    return message;
+  };
+  switch (spec.type) {
+    case ValueType::integer: {
+      if (!value.is_integer()) return "must be " + type_name(spec.type);
+      const double x = static_cast<double>(value.as_integer()->get());
+      if (!in_range(x)) return "is " + format_number(x) + " but must be " + allowed_range(spec);
+      return "";
+    }
+    case ValueType::real: {
+      if (!value.is_number()) return "must be " + type_name(spec.type);
+      const double x = value.value<double>().value();
+      if (!in_range(x)) return "is " + format_number(x) + " but must be " + allowed_range(spec);
+      return "";
+    }
+    case ValueType::boolean:
+      return value.is_boolean() ? "" : "must be " + type_name(spec.type);
+    case ValueType::string:
+      if (!value.is_string()) return "must be " + type_name(spec.type);
+      return check_choice(value.as_string()->get());
+    case ValueType::real_list: {
+      const toml::array* list = value.as_array();
+      if (!list) return "must be " + type_name(spec.type);
+      if (spec.list_length && static_cast<int>(list->size()) != *spec.list_length)
+        return "must have exactly " + std::to_string(*spec.list_length) + " entries";
+      for (const auto& entry : *list) {
+        if (!entry.is_number()) return "must be " + type_name(spec.type);
+        const double x = entry.value<double>().value();
+        if (!in_range(x))
+          return "has entry " + format_number(x) + " but entries must be " + allowed_range(spec);
+      }
+      return "";
+    }
+    case ValueType::string_list: {
+      const toml::array* list = value.as_array();
+      if (!list) return "must be " + type_name(spec.type);
+      for (const auto& entry : *list) {
+        if (!entry.is_string()) return "must be " + type_name(spec.type);
+        std::string problem = check_choice(entry.as_string()->get());
+        if (!problem.empty()) return "has entry " + problem;
+      }
+      return "";
+    }
+  }
+  return "";
+}
+
+// Inserts `value` at dotted `path`, creating tables on the way.
+void insert_at(toml::table& root, const std::string& path, toml::node&& value) {
+  toml::table* table = &root;
+  std::size_t start = 0;
+  for (std::size_t dot; (dot = path.find('.', start)) != std::string::npos; start = dot + 1) {
+    const std::string part = path.substr(start, dot - start);
+    if (!table->contains(part)) table->insert(part, toml::table{});
+    table = (*table)[part].as_table();
+  }
+  table->insert_or_assign(path.substr(start), std::move(value));
+}
+
+void walk(const toml::table& table, const std::string& prefix, const Schema& schema,
+          const std::string& source, std::vector<std::string>& seen) {
+  for (auto&& [key, value] : table) {
+    const std::string path = prefix.empty() ? std::string(key.str()) : prefix + "." + std::string(key.str());
+    const KeySpec* spec = find_spec(schema, path);
+    if (value.is_table() && !spec) {
+      if (!is_table_prefix(schema, path)) {
+        std::string message = where(key.source(), source) + ": unknown table [" + path + "]";
+        const std::string close = nearest(path, known_paths(schema));
+        if (!close.empty()) message += " (did you mean '" + close + "'?)";
+        throw ConfigError(message);
+      }
+      walk(*value.as_table(), path, schema, source, seen);
+      continue;
+    }
+    if (!spec) {
+      std::string message = where(key.source(), source) + ": unknown key '" + path + "'";
+      const std::string close = nearest(path, known_paths(schema));
+      if (!close.empty()) message += " (did you mean '" + close + "'?)";
+      throw ConfigError(message);
+    }
+    const std::string problem = check_value(value, *spec);
+    if (!problem.empty())
+      throw ConfigError(where(value.source(), source) + ": key '" + path + "' " + problem);
+    seen.push_back(path);
+  }
+}
+
+}  // namespace
+
+KeySpec real_key(std::string path, double default_value, std::string description, double minimum,
+                 double maximum, bool minimum_exclusive) {
+  KeySpec spec{std::move(path), ValueType::real, format_number(default_value),
+               std::move(description), minimum, maximum, minimum_exclusive, {}, {}};
+  if (spec.default_text.find_first_of(".einf") == std::string::npos) spec.default_text += ".0";
+  return spec;
+}
+
+KeySpec positive_key(std::string path, double default_value, std::string description) {
+  return real_key(std::move(path), default_value, std::move(description), 0.0,
+                  std::numeric_limits<double>::infinity(), true);
+}
+
+KeySpec integer_key(std::string path, long default_value, std::string description, long minimum,
+                    long maximum) {
+  return {std::move(path),
+          ValueType::integer,
+          std::to_string(default_value),
+          std::move(description),
+          static_cast<double>(minimum),
+          static_cast<double>(maximum),
+          false,
+          {},
+          {}};
+}
+
+KeySpec bool_key(std::string path, bool default_value, std::string description) {
+  return {std::move(path), ValueType::boolean, default_value ? "true" : "false",
+          std::move(description)};
+}
+
+KeySpec string_key(std::string path, std::string default_value, std::string description,
+                   std::vector<std::string> choices) {
+  KeySpec spec{std::move(path), ValueType::string, "\"" + default_value + "\"",
+               std::move(description)};
+  spec.choices = std::move(choices);
+  return spec;
+}
+
+KeySpec required_string_key(std::string path, std::string description,
+                            std::vector<std::string> choices) {
+  KeySpec spec{std::move(path), ValueType::string, "", std::move(description)};
+  spec.choices = std::move(choices);
+  return spec;
+}
+
+KeySpec real_list_key(std::string path, std::string default_text, std::string description,
+                      std::optional<int> length) {
+  KeySpec spec{std::move(path), ValueType::real_list, std::move(default_text),
+               std::move(description)};
+  spec.list_length = length;
+  return spec;
+}
+
+KeySpec string_list_key(std::string path, std::string default_text, std::string description,
+                        std::vector<std::string> choices) {
+  KeySpec spec{std::move(path), ValueType::string_list, std::move(default_text),
+               std::move(description)};
+  spec.choices = std::move(choices);
+  return spec;
+}
+
+toml::table parse_toml(std::string_view text, const std::string& source_name) {
+  try {
+    return toml::parse(text, source_name);
+  } catch (const toml::parse_error& error) {
+    std::ostringstream out;
+    out << source_name << ':' << error.source().begin.line << ':' << error.source().begin.column
+        << ": TOML syntax error: " << error.description();
+    throw ConfigError(out.str());
+  }
+}
+
+toml::table parse_toml_file(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw ConfigError(path.string() + ": cannot open the scene file");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse_toml(buffer.str(), path.string());
+}
+
+void apply_override(toml::table& document, const std::string& assignment, const Schema& schema) {
+  const auto equals = assignment.find('=');
+  if (equals == std::string::npos || equals == 0)
+    throw ConfigError("--set '" + assignment + "': expected table.key=value");
+  const std::string path = assignment.substr(0, equals);
+  const std::string text = assignment.substr(equals + 1);
+  const KeySpec* spec = find_spec(schema, path);
+  if (!spec) {
+    std::string message = "--set: unknown key '" + path + "'";
+    const std::string close = nearest(path, known_paths(schema));
+    if (!close.empty()) message += " (did you mean '" + close + "'?)";
+    throw ConfigError(message);
+  }
+  toml::table parsed;
+  try {
+    parsed = toml::parse("value = " + text);
+  } catch (const toml::parse_error&) {
+    if (spec->type != ValueType::string)
+      throw ConfigError("--set " + path + ": '" + text + "' is not " + type_name(spec->type));
+    parsed.insert("value", text);
+  }
+  toml::node* value = parsed.get("value");
+  const std::string problem = check_value(*value, *spec);
+  if (!problem.empty()) throw ConfigError("--set: key '" + path + "' " + problem);
+  insert_at(document, path, std::move(*value));
+}
+
+Config::Config(const toml::table& document, const Schema& schema, std::string source_name) {
+  walk(document, "", schema, source_name, given_);
+  for (const auto& spec : schema) {
+    order_.push_back(spec.path);
+    const toml::node* given = document.at_path(spec.path).node();
+    if (given) {
+      // Copy the node with its type.
+      toml::table holder;
+      holder.insert("v", *given);
+      insert_at(resolved_, spec.path, std::move(*holder.get("v")));
+      continue;
+    }
+    if (spec.default_text.empty())
+      throw ConfigError(source_name + ": required key '" + spec.path + "' is missing (" +
+                        spec.description + ")");
+    toml::table holder = toml::parse("v = " + spec.default_text);
+    insert_at(resolved_, spec.path, std::move(*holder.get("v")));
+  }
+}
+
+const toml::node& Config::node(const std::string& path) const {
+  const toml::node* found = resolved_.at_path(path).node();
+  if (!found) throw std::logic_error("configuration has no key '" + path + "' in its schema");
+  return *found;
+}
+
+double Config::real(const std::string& path) const { return node(path).value<double>().value(); }
+long Config::integer(const std::string& path) const {
+  return static_cast<long>(node(path).value<std::int64_t>().value());
+}
+bool Config::boolean(const std::string& path) const { return node(path).value<bool>().value(); }
+std::string Config::string(const std::string& path) const {
+  return node(path).value<std::string>().value();
+}
+std::vector<double> Config::real_list(const std::string& path) const {
+  std::vector<double> out;
+  for (const auto& entry : *node(path).as_array()) out.push_back(entry.value<double>().value());
+  return out;
+}
+std::vector<std::string> Config::string_list(const std::string& path) const {
+  std::vector<std::string> out;
+  for (const auto& entry : *node(path).as_array())
+    out.push_back(entry.value<std::string>().value());
+  return out;
+}
+bool Config::given(const std::string& path) const {
+  return std::find(given_.begin(), given_.end(), path) != given_.end();
+}
+
+std::string Config::to_toml() const {
+  std::ostringstream out;
+  out << resolved_;
+  return out.str();
+}
+
+std::vector<std::pair<std::string, std::string>> Config::flattened() const {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& path : order_) {
+    std::ostringstream text;
+    const toml::node& value = node(path);
+    if (value.is_string())
+      text << value.as_string()->get();
+    else
+      value.visit([&](auto&& v) { text << v; });
+    out.emplace_back(path, text.str());
+  }
+  return out;
+}
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diagonal = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+std::string nearest(std::string_view word, const std::vector<std::string>& candidates) {
+  std::string best;
+  std::size_t best_distance = std::numeric_limits<std::size_t>::max();
+  for (const auto& candidate : candidates) {
+    // Compare against the whole path and against its last component.
+    std::size_t d = edit_distance(word, candidate);
+    const auto dot = candidate.rfind('.');
+    const auto word_dot = word.rfind('.');
+    if (dot != std::string::npos && word_dot != std::string::npos)
+      d = std::min(d, edit_distance(word.substr(word_dot + 1), candidate.substr(dot + 1)) +
+                          (word.substr(0, word_dot) == candidate.substr(0, dot) ? 0 : 2));
+    if (d < best_distance) {
+      best_distance = d;
+      best = candidate;
+    }
+  }
+  const std::size_t limit = std::max<std::size_t>(2, word.size() / 3);
+  return best_distance <= limit ? best : "";
+}
+
+}  // namespace sph

@@ -1,0 +1,650 @@
+// Snapshot writer and reader on the HDF5 1.10 C API. The layout is described
+// in include/sph/snapshot.hpp; the particle fields come from one table below.
+#include "sph/snapshot.hpp"
+
+#include <fcntl.h>
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cerrno>
+#include <charconv>
+#include <cstdio>
+#include <cstring>
+#include <stdexcept>
+#include <system_error>
+#include <type_traits>
+#include <utility>
+#include <variant>
+
+namespace sph {
+namespace {
+
+namespace fs = std::filesystem;
+
+// ---------------------------------------------------------------- the field table
+
+template <int D>
+using Member =
+    std::variant<VecArray<D> Particles<D>::*, ScalarArray Particles<D>::*, IdArray Particles<D>::*>;
+
+template <int D>
+struct Field {
+  const char* name;         // dataset: SWIFT's current (plural) name
+  const char* legacy_name;  // soft link for yt 4.1, which reads SWIFT's old names; or nullptr
+  const char* description;
+  Member<D> member;
+  // Optional fields (an effect's per-particle state) are written only when
+  // the run has them and read only when the file has them.
+  bool optional = false;
+};
+
+// Adding a field to snapshots is one line here.
+template <int D>
+const std::vector<Field<D>>& field_table() {
+  using P = Particles<D>;
+  static const std::vector<Field<D>> table{
+      {"Coordinates", nullptr, "Positions, N x 3; axes beyond Dimension are zero", &P::position},
+      {"Velocities", nullptr, "Velocities, N x 3; axes beyond Dimension are zero", &P::velocity},
+      {"Masses", nullptr, "Particle masses", &P::mass},
+      {"SmoothingLengths", "SmoothingLength",
+       "Smoothing length h; the kernel support radius is H*h (HydroScheme)", &P::smoothing_length},
+      {"InternalEnergies", "InternalEnergy", "Specific internal energy u", &P::internal_energy},
+      {"Densities", "Density", "SPH density", &P::density},
+      {"Pressures", "Pressure", "Pressure from the equation of state", &P::pressure},
+      {"ParticleIDs", nullptr, "Unique particle identifiers", &P::id},
+      // The rest lets a restart continue exactly where the run was.
+      {"Accelerations", nullptr, "Acceleration of the last evaluation, N x 3", &P::acceleration},
+      {"InternalEnergyRates", nullptr, "du/dt of the last evaluation", &P::du_dt},
+      {"SoundSpeeds", nullptr, "Sound speed", &P::sound_speed},
+      {"GradHTerms", nullptr, "Grad-h factor Omega (Price 2012)", &P::omega},
+      {"SignalVelocities", nullptr, "Largest pair signal velocity", &P::signal_velocity},
+      {"ViscosityAlphas", nullptr, "Time-dependent viscosity parameter alpha_i", &P::alpha, true},
+  };
+  return table;
+}
+
+template <int D>
+Eigen::Index particle_count(const Particles<D>& p, const Member<D>& m) {
+  return std::visit(
+      [&](auto member) -> Eigen::Index {
+        const auto& a = p.*member;
+        if constexpr (std::is_same_v<std::decay_t<decltype(a)>, VecArray<D>>) return a.cols();
+        return a.size();
+      },
+      m);
+}
+
+// ---------------------------------------------------------------- HDF5 plumbing
+
+class Hid {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  Hid() = default;
+  Hid(hid_t id, Closer closer) : id_(id), closer_(closer) {}
+  Hid(Hid&& other) noexcept
+      : id_(std::exchange(other.id_, H5I_INVALID_HID)), closer_(other.closer_) {}
+  Hid& operator=(Hid&& other) noexcept {
+    if (this != &other) {
+      close();
+      id_ = std::exchange(other.id_, H5I_INVALID_HID);
+      closer_ = other.closer_;
+    }
+    return *this;
+  }
+  Hid(const Hid&) = delete;
+  Hid& operator=(const Hid&) = delete;
+  ~Hid() { close(); }
+
+  hid_t get() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+  herr_t close() {
+    herr_t status = 0;
+    if (id_ >= 0) status = closer_(id_);
+    id_ = H5I_INVALID_HID;
+    return status;
+  }
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+  Closer closer_ = nullptr;
+};
+
+void silence_hdf5() {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+}
+
+// The innermost HDF5 error description, which usually says why (errno text,
+// "already exists"), then clears the stack.
+std::string hdf5_detail() {
+  std::string detail;
+  H5Ewalk2(
+      H5E_DEFAULT, H5E_WALK_UPWARD,
+      [](unsigned n, const H5E_error2_t* error, void* data) -> herr_t {
+        if (n == 0 && error->desc != nullptr) *static_cast<std::string*>(data) = error->desc;
+        return 0;
+      },
+      &detail);
+  H5Eclear2(H5E_DEFAULT);
+  return detail.empty() ? std::string() : " (HDF5: " + detail + ")";
+}
+
+template <typename T>
+struct H5Types;
+template <>
+struct H5Types<double> {
+  static hid_t memory() { return H5T_NATIVE_DOUBLE; }
+  static hid_t file() { return H5T_IEEE_F64LE; }
+};
+template <>
+struct H5Types<int> {
+  static hid_t memory() { return H5T_NATIVE_INT; }
+  static hid_t file() { return H5T_STD_I32LE; }
+};
+template <>
+struct H5Types<std::int64_t> {
+  static hid_t memory() { return H5T_NATIVE_INT64; }
+  static hid_t file() { return H5T_STD_I64LE; }
+};
+template <>
+struct H5Types<std::uint64_t> {
+  static hid_t memory() { return H5T_NATIVE_UINT64; }
+  static hid_t file() { return H5T_STD_U64LE; }
+};
+
+std::string number_text(double value) {
+  std::array<char, 64> buffer{};
+  const auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
+  return std::string(buffer.data(), result.ptr);
+}
+
+// One open snapshot file, with every failure reported against its path.
+class File {
+ public:
+  explicit File(fs::path path) : path_(std::move(path)) {}
+
+  [[noreturn]] void fail(const std::string& what) const {
+    throw std::runtime_error("snapshot '" + path_.string() + "': " + what + hdf5_detail());
+  }
+  Hid check(hid_t id, Hid::Closer closer, const std::string& what) const {
+    if (id < 0) fail(what);
+    return Hid(id, closer);
+  }
+  void check(herr_t status, const std::string& what) const {
+    if (status < 0) fail(what);
+  }
+
+  const fs::path& path() const { return path_; }
+  hid_t id() const { return file_.get(); }
+
+  // ---- writing
+
+  void create(const fs::path& on_disk) {
+    Hid fapl = check(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "cannot create file access list");
+    // The 1.8 format: large attributes (the scene text) and attribute creation
+    // order, while HDF5 1.8 readers can still open the file.
+    check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V18),
+          "cannot select the HDF5 1.8 file format");
+    file_ = check(H5Fcreate(on_disk.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose,
+                  "cannot create temporary file '" + on_disk.string() + "'");
+  }
+
+  void close() { check(file_.close(), "cannot close (flush) the file"); }
+
+  Hid create_group(const std::string& name) const {
+    Hid gcpl = check(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, "cannot create group property list");
+    // Parameters and RunSummary read back in the order written.
+    check(H5Pset_attr_creation_order(gcpl.get(), H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED),
+          "cannot track attribute order");
+    return check(H5Gcreate2(file_.get(), name.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
+                 H5Gclose, "cannot create group " + name);
+  }
+
+  template <typename T>
+  void write_attribute(hid_t object, const std::string& where, const std::string& name,
+                       const T* values, hsize_t count) const {
+    const std::string what = "cannot write attribute " + where + "/" + name;
+    // A single value is a scalar, as readers expect of Time or Dimension.
+    Hid space = count == 1 ? check(H5Screate(H5S_SCALAR), H5Sclose, what)
+                           : check(H5Screate_simple(1, &count, nullptr), H5Sclose, what);
+    Hid attribute = check(
+        H5Acreate2(object, name.c_str(), H5Types<T>::file(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+        H5Aclose, what);
+    check(H5Awrite(attribute.get(), H5Types<T>::memory(), values), what);
+  }
+  template <typename T>
+  void write_attribute(hid_t object, const std::string& where, const std::string& name,
+                       const T& value) const {
+    write_attribute(object, where, name, &value, 1);
+  }
+  template <typename T, std::size_t N>
+  void write_attribute(hid_t object, const std::string& where, const std::string& name,
+                       const std::array<T, N>& values) const {
+    write_attribute(object, where, name, values.data(), N);
+  }
+
+  // Fixed-length, null-padded UTF-8: h5py returns bytes, which yt 4.1 decodes.
+  void write_string(hid_t object, const std::string& where, const std::string& name,
+                    const std::string& value) const {
+    const std::string what = "cannot write attribute " + where + "/" + name;
+    if (value.find('\0') != std::string::npos) fail(what + ": the text contains a NUL character");
+    Hid type = check(H5Tcopy(H5T_C_S1), H5Tclose, what);
+    check(H5Tset_size(type.get(), std::max<std::size_t>(value.size(), 1)), what);
+    check(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), what);
+    check(H5Tset_cset(type.get(), H5T_CSET_UTF8), what);
+    Hid space = check(H5Screate(H5S_SCALAR), H5Sclose, what);
+    Hid attribute =
+        check(H5Acreate2(object, name.c_str(), type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+              H5Aclose, what);
+    const char empty = '\0';
+    check(H5Awrite(attribute.get(), type.get(), value.empty() ? &empty : value.data()), what);
+  }
+
+  template <typename T>
+  void write_dataset(hid_t group, const std::string& where, const std::string& name,
+                     const T* values, hsize_t rows, hsize_t columns,
+                     const std::string& description) const {
+    const std::string what = "cannot write dataset " + where + "/" + name;
+    const std::array<hsize_t, 2> dims{rows, columns};
+    Hid space = check(H5Screate_simple(columns == 1 ? 1 : 2, dims.data(), nullptr), H5Sclose, what);
+    Hid dataset = check(H5Dcreate2(group, name.c_str(), H5Types<T>::file(), space.get(),
+                                   H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                        H5Dclose, what);
+    if (rows > 0)
+      check(H5Dwrite(dataset.get(), H5Types<T>::memory(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values),
+            what);
+    write_string(dataset.get(), where + "/" + name, "Description", description);
+  }
+
+  // ---- reading
+
+  void open() {
+    std::error_code ec;
+    const fs::file_status status = fs::status(path_, ec);
+    if (!fs::exists(status)) fail("file does not exist");
+    if (fs::is_directory(status)) fail("is a folder, not a file");
+    if (std::FILE* probe = std::fopen(path_.c_str(), "rb")) {
+      std::fclose(probe);
+    } else {
+      fail(std::string("file is unreadable: ") + std::strerror(errno));
+    }
+    const htri_t is_hdf5 = H5Fis_hdf5(path_.c_str());
+    if (is_hdf5 == 0) fail("not an HDF5 file");
+    if (is_hdf5 < 0) fail("cannot read the file");
+    file_ = check(H5Fopen(path_.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
+                  "cannot open the HDF5 file");
+  }
+
+  bool has_link(hid_t location, const std::string& name) const {
+    return H5Lexists(location, name.c_str(), H5P_DEFAULT) > 0;
+  }
+
+  Hid open_group(const std::string& name) const {
+    if (!has_link(file_.get(), name)) fail("missing group " + name);
+    return check(H5Gopen2(file_.get(), name.c_str(), H5P_DEFAULT), H5Gclose,
+                 "cannot open group " + name);
+  }
+
+  Hid open_attribute(hid_t object, const std::string& where, const std::string& name) const {
+    if (H5Aexists(object, name.c_str()) <= 0) fail("missing attribute " + where + "/" + name);
+    return check(H5Aopen(object, name.c_str(), H5P_DEFAULT), H5Aclose,
+                 "cannot open attribute " + where + "/" + name);
+  }
+
+  template <typename T>
+  std::vector<T> read_attribute(hid_t object, const std::string& where, const std::string& name,
+                                hssize_t count) const {
+    const std::string what = "cannot read attribute " + where + "/" + name;
+    Hid attribute = open_attribute(object, where, name);
+    Hid space = check(H5Aget_space(attribute.get()), H5Sclose, what);
+    const hssize_t found = H5Sget_simple_extent_npoints(space.get());
+    if (found != count)
+      fail("attribute " + where + "/" + name + " has " + std::to_string(found) +
+           " values, expected " + std::to_string(count));
+    std::vector<T> values(static_cast<std::size_t>(count));
+    check(H5Aread(attribute.get(), H5Types<T>::memory(), values.data()), what);
+    return values;
+  }
+  template <typename T>
+  T read_scalar(hid_t object, const std::string& where, const std::string& name) const {
+    return read_attribute<T>(object, where, name, 1).front();
+  }
+
+  // Accepts fixed- and variable-length strings, so files edited with h5py read too.
+  std::string read_string(hid_t object, const std::string& where, const std::string& name) const {
+    const std::string what = "cannot read string attribute " + where + "/" + name;
+    Hid attribute = open_attribute(object, where, name);
+    Hid file_type = check(H5Aget_type(attribute.get()), H5Tclose, what);
+    if (H5Tget_class(file_type.get()) != H5T_STRING)
+      fail("attribute " + where + "/" + name + " is not a string");
+    Hid space = check(H5Aget_space(attribute.get()), H5Sclose, what);
+    if (H5Sget_simple_extent_npoints(space.get()) != 1)
+      fail("attribute " + where + "/" + name + " is not a single string");
+    Hid type = check(H5Tcopy(H5T_C_S1), H5Tclose, what);
+    check(H5Tset_cset(type.get(), H5Tget_cset(file_type.get())), what);
+    if (H5Tis_variable_str(file_type.get()) > 0) {
+      check(H5Tset_size(type.get(), H5T_VARIABLE), what);
+      char* text = nullptr;
+      check(H5Aread(attribute.get(), type.get(), &text), what);
+      std::string value = text != nullptr ? text : "";
+      H5free_memory(text);
+      return value;
+    }
+    const std::size_t size = H5Tget_size(file_type.get());
+    check(H5Tset_size(type.get(), size), what);
+    check(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), what);
+    std::string value(size, '\0');
+    check(H5Aread(attribute.get(), type.get(), value.data()), what);
+    value.resize(value.find('\0') == std::string::npos ? size : value.find('\0'));
+    return value;
+  }
+
+  // Attribute names of an object, in creation order when it was tracked.
+  std::vector<std::string> attribute_names(hid_t object, const std::string& where) const {
+    std::vector<std::string> names;
+    const auto collect = [](hid_t, const char* name, const H5A_info_t*, void* data) -> herr_t {
+      static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+      return 0;
+    };
+    hsize_t index = 0;
+    if (H5Aiterate2(object, H5_INDEX_CRT_ORDER, H5_ITER_INC, &index, collect, &names) < 0) {
+      H5Eclear2(H5E_DEFAULT);
+      names.clear();
+      index = 0;
+      check(H5Aiterate2(object, H5_INDEX_NAME, H5_ITER_INC, &index, collect, &names),
+            "cannot list the attributes of " + where);
+    }
+    return names;
+  }
+
+  template <typename T>
+  void read_dataset(hid_t group, const std::string& where, const std::string& name, T* values,
+                    hsize_t rows, hsize_t columns) const {
+    const std::string full = where + "/" + name;
+    if (!has_link(group, name)) fail("missing dataset " + full);
+    Hid dataset =
+        check(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose, "cannot open dataset " + full);
+    Hid space = check(H5Dget_space(dataset.get()), H5Sclose, "cannot read dataset " + full);
+    std::array<hsize_t, 2> dims{0, 0};
+    const int rank = H5Sget_simple_extent_ndims(space.get());
+    const int expected_rank = columns == 1 ? 1 : 2;
+    if (rank == expected_rank) H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+    if (rank != expected_rank || dims[0] != rows || (rank == 2 && dims[1] != columns)) {
+      std::string shape = "(" + std::to_string(rows) + (columns == 1 ? "" : ", 3") + ")";
+      fail("dataset " + full + " does not have the shape " + shape +
+           " given by Header/NumPart_ThisFile[0]");
+    }
+    if (rows > 0)
+      check(H5Dread(dataset.get(), H5Types<T>::memory(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values),
+            "cannot read dataset " + full);
+  }
+
+ private:
+  fs::path path_;
+  Hid file_;
+};
+
+// ---------------------------------------------------------------- layout
+
+template <int D>
+std::array<double, 3> padded(const Eigen::Matrix<double, D, 1>& v, double fill) {
+  std::array<double, 3> out{fill, fill, fill};
+  for (int k = 0; k < D; ++k) out[k] = v[k];
+  return out;
+}
+
+template <int D>
+void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domain,
+                    const SnapshotInfo& info) {
+  const std::int64_t n = p.size();
+  {
+    Hid g = f.create_group("Header");
+    const hid_t h = g.get();
+    f.write_attribute(h, "Header", "BoxSize", padded<D>(domain.size(), 1.0));
+    f.write_attribute(h, "Header", "BoxLower", padded<D>(domain.lower, 0.0));
+    f.write_attribute(h, "Header", "BoxUpper", padded<D>(domain.upper, 1.0));
+    std::array<int, 3> boundary{1, 1, 1};
+    for (int k = 0; k < D; ++k) boundary[k] = domain.periodic(k) ? 0 : 1;
+    f.write_attribute(h, "Header", "Boundary", boundary);
+    f.write_attribute(h, "Header", "Dimension", D);
+    f.write_attribute(h, "Header", "Time", info.time);
+    f.write_attribute(h, "Header", "Step", info.step);
+    f.write_attribute(h, "Header", "NumPart_ThisFile", std::array<std::int64_t, 6>{n});
+    f.write_attribute(h, "Header", "NumPart_Total",
+                      std::array<std::uint64_t, 6>{static_cast<std::uint64_t>(n)});
+    f.write_attribute(h, "Header", "NumPart_Total_HighWord", std::array<std::uint64_t, 6>{});
+    f.write_attribute(h, "Header", "NumFilesPerSnapshot", 1);
+    f.write_attribute(h, "Header", "MassTable", std::array<double, 6>{});
+    f.write_string(h, "Header", "Code", "SWIFT");  // selects yt's SWIFT frontend
+    f.write_string(h, "Header", "Scene", info.scene_name);
+  }
+  {
+    Hid g = f.create_group("Units");
+    for (const char* name :
+         {"Unit length in cgs (U_L)", "Unit mass in cgs (U_M)", "Unit time in cgs (U_t)",
+          "Unit current in cgs (U_I)", "Unit temperature in cgs (U_T)"})
+      f.write_attribute(g.get(), "Units", name, 1.0);
+    f.write_string(g.get(), "Units", "Comment",
+                   "Code units are dimensionless; the unit values are 1 only so that readers "
+                   "expecting cgs can load the file.");
+  }
+  {
+    Hid g = f.create_group("RuntimePars");
+    f.write_attribute(g.get(), "RuntimePars", "PeriodicBoundariesOn",
+                      domain.any_periodic() ? 1 : 0);
+  }
+  {
+    Hid g = f.create_group("Policy");
+    f.write_attribute(g.get(), "Policy", "cosmological integration", 0);  // yt reads this
+    f.write_attribute(g.get(), "Policy", "hydro", 1);
+  }
+  {
+    Hid g = f.create_group("HydroScheme");
+    const hid_t h = g.get();
+    f.write_string(h, "HydroScheme", "Kernel function", info.kernel_name);
+    f.write_attribute(h, "HydroScheme", "Kernel support factor H", info.kernel_support);
+    f.write_attribute(h, "HydroScheme", "Kernel eta", info.eta);
+    f.write_attribute(h, "HydroScheme", "Adiabatic index", info.gamma);
+    f.write_string(h, "HydroScheme", "Smoothing length convention",
+                   "SmoothingLengths holds h; the kernel support radius is H*h with H = " +
+                       number_text(info.kernel_support));
+  }
+  f.create_group("SubgridScheme");
+  {
+    Hid g = f.create_group("Parameters");
+    f.write_string(g.get(), "Parameters", "scene_toml", info.scene_toml);
+    for (const auto& [key, value] : info.parameters) {
+      if (key == "scene_toml") f.fail("the parameter name 'scene_toml' is reserved");
+      f.write_string(g.get(), "Parameters", key, value);
+    }
+  }
+  {
+    Hid g = f.create_group("RunSummary");
+    for (const auto& [key, value] : info.run_summary)
+      f.write_attribute(g.get(), "RunSummary", key, value);
+  }
+  {
+    Hid g = f.create_group("PartType0");
+    const auto rows = static_cast<hsize_t>(n);
+    for (const Field<D>& field : field_table<D>()) {
+      if (field.optional && particle_count(p, field.member) != n) continue;
+      std::visit(
+          [&](auto member) {
+            const auto& a = p.*member;
+            using Array = std::decay_t<decltype(a)>;
+            if constexpr (std::is_same_v<Array, VecArray<D>>) {
+              Eigen::Matrix<double, 3, Eigen::Dynamic> full =
+                  Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, a.cols());
+              full.template topRows<D>() = a;
+              f.write_dataset(g.get(), "PartType0", field.name, full.data(), rows, 3,
+                              field.description);
+            } else {
+              f.write_dataset(g.get(), "PartType0", field.name, a.data(), rows, 1,
+                              field.description);
+            }
+          },
+          field.member);
+      if (field.legacy_name != nullptr) {
+        const std::string target = std::string("/PartType0/") + field.name;
+        f.check(
+            H5Lcreate_soft(target.c_str(), g.get(), field.legacy_name, H5P_DEFAULT, H5P_DEFAULT),
+            std::string("cannot link PartType0/") + field.legacy_name + " to " + target);
+      }
+    }
+  }
+}
+
+void sync_to_disk(const fs::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+int read_dimension(const File& f) {
+  Hid header = f.open_group("Header");
+  const int dimension = f.read_scalar<int>(header.get(), "Header", "Dimension");
+  if (dimension < 1 || dimension > 3)
+    f.fail("Header/Dimension is " + std::to_string(dimension) + ", not 1, 2 or 3");
+  return dimension;
+}
+
+}  // namespace
+
+fs::path snapshot_temporary_path(const fs::path& path) {
+  // Appended piecewise: g++ 12 warns falsely (-Wrestrict) on "." + std::string.
+  std::string name(1, '.');
+  name += path.filename().string();
+  name += ".tmp-";
+  name += std::to_string(::getpid());
+  return path.parent_path() / name;
+}
+
+template <int D>
+void write_snapshot(const fs::path& path, const Particles<D>& p, const Domain<D>& domain,
+                    const SnapshotInfo& info) {
+  silence_hdf5();
+  File f(path);
+  if (path.filename().empty()) f.fail("the path names no file");
+  const fs::path folder = path.parent_path().empty() ? fs::path(".") : path.parent_path();
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec)) f.fail("folder '" + folder.string() + "' does not exist");
+  for (const Field<D>& field : field_table<D>()) {
+    const Eigen::Index count = particle_count(p, field.member);
+    if (count != p.size() && !(field.optional && count == 0))
+      f.fail(std::string("cannot write field ") + field.name + ": it has " + std::to_string(count) +
+             " entries for " + std::to_string(p.size()) + " particles");
+  }
+
+  const fs::path temporary = snapshot_temporary_path(path);
+  try {
+    f.create(temporary);
+    write_contents(f, p, domain, info);
+    f.close();
+    sync_to_disk(temporary);
+    fs::rename(temporary, path, ec);
+    if (ec) f.fail("cannot rename '" + temporary.string() + "' to the final name: " + ec.message());
+    sync_to_disk(folder);  // makes the rename itself durable
+  } catch (...) {
+    f = File(path);  // closes every handle before the file is removed
+    fs::remove(temporary, ec);
+    throw;
+  }
+}
+
+int snapshot_dimension(const fs::path& path) {
+  silence_hdf5();
+  File f(path);
+  f.open();
+  return read_dimension(f);
+}
+
+template <int D>
+Snapshot<D> read_snapshot(const fs::path& path) {
+  silence_hdf5();
+  File f(path);
+  f.open();
+  const int dimension = read_dimension(f);
+  if (dimension != D)
+    f.fail("dimension mismatch: Header/Dimension is " + std::to_string(dimension) + " but a " +
+           std::to_string(D) + "D snapshot was asked for");
+
+  Snapshot<D> s;
+  std::int64_t n = 0;
+  {
+    Hid g = f.open_group("Header");
+    const hid_t h = g.get();
+    const auto lower = f.read_attribute<double>(h, "Header", "BoxLower", 3);
+    const auto upper = f.read_attribute<double>(h, "Header", "BoxUpper", 3);
+    const auto boundary = f.read_attribute<int>(h, "Header", "Boundary", 3);
+    for (int k = 0; k < D; ++k) {
+      s.domain.lower[k] = lower[k];
+      s.domain.upper[k] = upper[k];
+      if (boundary[k] != 0 && boundary[k] != 1)
+        f.fail("Header/Boundary[" + std::to_string(k) + "] is " + std::to_string(boundary[k]) +
+               ", not 0 (periodic) or 1 (open)");
+      s.domain.boundary[k] = boundary[k] == 0 ? Boundary::periodic : Boundary::open;
+    }
+    s.info.time = f.read_scalar<double>(h, "Header", "Time");
+    s.info.step = f.read_scalar<std::int64_t>(h, "Header", "Step");
+    s.info.scene_name = f.read_string(h, "Header", "Scene");
+    n = f.read_attribute<std::int64_t>(h, "Header", "NumPart_ThisFile", 6).front();
+    if (n < 0) f.fail("Header/NumPart_ThisFile[0] is negative");
+  }
+  {
+    Hid g = f.open_group("HydroScheme");
+    const hid_t h = g.get();
+    s.info.kernel_name = f.read_string(h, "HydroScheme", "Kernel function");
+    s.info.kernel_support = f.read_scalar<double>(h, "HydroScheme", "Kernel support factor H");
+    s.info.eta = f.read_scalar<double>(h, "HydroScheme", "Kernel eta");
+    s.info.gamma = f.read_scalar<double>(h, "HydroScheme", "Adiabatic index");
+  }
+  {
+    Hid g = f.open_group("Parameters");
+    s.info.scene_toml = f.read_string(g.get(), "Parameters", "scene_toml");
+    for (const std::string& key : f.attribute_names(g.get(), "Parameters"))
+      if (key != "scene_toml")
+        s.info.parameters.emplace_back(key, f.read_string(g.get(), "Parameters", key));
+  }
+  {
+    Hid g = f.open_group("RunSummary");
+    for (const std::string& key : f.attribute_names(g.get(), "RunSummary"))
+      s.info.run_summary.emplace_back(key, f.read_scalar<double>(g.get(), "RunSummary", key));
+  }
+  {
+    Hid g = f.open_group("PartType0");
+    Particles<D>& p = s.particles;
+    p.resize(n);
+    const auto rows = static_cast<hsize_t>(n);
+    for (const Field<D>& field : field_table<D>()) {
+      if (field.optional && H5Lexists(g.get(), field.name, H5P_DEFAULT) <= 0) continue;
+      std::visit(
+          [&](auto member) {
+            auto& a = p.*member;
+            using Array = std::decay_t<decltype(a)>;
+            if constexpr (!std::is_same_v<Array, VecArray<D>>) a.resize(n);
+            if constexpr (std::is_same_v<Array, VecArray<D>>) {
+              Eigen::Matrix<double, 3, Eigen::Dynamic> full(3, n);
+              f.read_dataset(g.get(), "PartType0", field.name, full.data(), rows, 3);
+              a = full.template topRows<D>();
+            } else {
+              f.read_dataset(g.get(), "PartType0", field.name, a.data(), rows, 1);
+            }
+          },
+          field.member);
+    }
+  }
+  return s;
+}
+
+#define SPH_INSTANTIATE_SNAPSHOT(D)                                                       \
+  template void write_snapshot<D>(const fs::path&, const Particles<D>&, const Domain<D>&, \
+                                  const SnapshotInfo&);                                   \
+  template Snapshot<D> read_snapshot<D>(const fs::path&);
+SPH_INSTANTIATE_SNAPSHOT(1)
+SPH_INSTANTIATE_SNAPSHOT(2)
+SPH_INSTANTIATE_SNAPSHOT(3)
+#undef SPH_INSTANTIATE_SNAPSHOT
+
+}  // namespace sph

@@ -1,0 +1,67 @@
+// Every problem generator, listed by name. Adding a problem: write
+// src/problems/NAME.cpp with a struct as in shock_tube.cpp, declare its
+// factory below and add one line to the list.
+#include <algorithm>
+
+#include "sph/problems.hpp"
+#include "sph/scene.hpp"
+
+namespace sph {
+
+ProblemGenerator shock_tube_generator();
+ProblemGenerator sound_wave_generator();
+ProblemGenerator uniform_box_generator();
+
+const std::vector<ProblemGenerator>& problem_generators() {
+  static const std::vector<ProblemGenerator> generators{
+      shock_tube_generator(),
+      sound_wave_generator(),
+      uniform_box_generator(),
+  };
+  return generators;
+}
+
+std::vector<std::string> problem_generator_names() {
+  std::vector<std::string> names;
+  for (const auto& g : problem_generators()) names.push_back(g.name);
+  return names;
+}
+
+const ProblemGenerator& find_generator(const std::string& name) {
+  for (const auto& g : problem_generators())
+    if (g.name == name) return g;
+  std::string known;
+  for (const auto& g : problem_generators()) known += (known.empty() ? "" : ", ") + g.name;
+  throw ConfigError("unknown problem generator '" + name + "'; known: " + known);
+}
+
+template <int D>
+InitialState<D> generate_initial_state(const Scene& scene) {
+  const ProblemGenerator& g = find_generator(scene.generator);
+  InitialState<D> state;
+  if constexpr (D == 1) state = g.generate_1d(scene);
+  if constexpr (D == 2) state = g.generate_2d(scene);
+  if constexpr (D == 3) state = g.generate_3d(scene);
+  return state;
+}
+
+template <int D>
+std::optional<Comparison> compare_with_exact(const Scene& scene, const Particles<D>& p,
+                                             const Domain<D>& domain, double time) {
+  const ProblemGenerator& g = find_generator(scene.generator);
+  if constexpr (D == 1) if (g.compare_1d) return g.compare_1d(scene, p, domain, time);
+  if constexpr (D == 2) if (g.compare_2d) return g.compare_2d(scene, p, domain, time);
+  if constexpr (D == 3) if (g.compare_3d) return g.compare_3d(scene, p, domain, time);
+  return std::nullopt;
+}
+
+#define SPH_INSTANTIATE(D)                                                                 \
+  template InitialState<D> generate_initial_state<D>(const Scene&);                        \
+  template std::optional<Comparison> compare_with_exact<D>(const Scene&, const Particles<D>&, \
+                                                           const Domain<D>&, double);
+SPH_INSTANTIATE(1)
+SPH_INSTANTIATE(2)
+SPH_INSTANTIATE(3)
+#undef SPH_INSTANTIATE
+
+}  // namespace sph

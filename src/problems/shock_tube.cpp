@@ -1,0 +1,211 @@
+// Shock tube (Sod 1978 and its harder cousins): two uniform states meeting at
+// x = interface, as a periodic double tube so that no wall particles are
+// needed: the box [0, 2L) holds the tube on [0, L) and its mirror image on
+// [L, 2L), whose interfaces are at x0 and 2L - x0. Waves of the mirror tube
+// do not reach [0, L] while those of the tube stay inside it; compare()
+// restricts itself to the part of [0, L] that neither tube end has touched.
+//
+// Equal-mass particles on lattices: the spacing ratio is rho_L/rho_R in 1D;
+// in 2D/3D the transverse layers of each state are whole numbers, and the
+// along-tube spacing makes up the rest of the density ratio exactly. When the
+// resolution cannot give both densities exactly, the scene is rejected with
+// the resolutions that would.
+#include <cmath>
+#include <sstream>
+
+#include "sph/analytic.hpp"
+#include "sph/eos.hpp"
+#include "sph/kernel.hpp"
+#include "sph/problems.hpp"
+#include "sph/scene.hpp"
+
+namespace sph {
+
+namespace {
+
+struct TubeLayout {
+  double length, interface, dx_left;
+  int layers_left, layers_right;
+  long count_left, count_right;  // along the tube, per state
+  double width;                  // transverse box size
+  analytic::GasState left, right;
+};
+
+analytic::GasState state_from(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+
+template <int D>
+TubeLayout layout(const Scene& s) {
+  const Config& c = s.config;
+  TubeLayout t;
+  t.length = c.real("problem.length");
+  t.interface = c.real("problem.interface");
+  t.left = state_from(c.real_list("problem.left"));
+  t.right = state_from(c.real_list("problem.right"));
+  if (!(t.interface > 0.0 && t.interface < t.length))
+    throw ConfigError(s.source + ": problem.interface = " + std::to_string(t.interface) +
+                      " must lie inside the tube (0, problem.length = " +
+                      std::to_string(t.length) + ")");
+  const bool left_denser = t.left.density >= t.right.density;
+  const double rho_dense = left_denser ? t.left.density : t.right.density;
+  const double rho_thin = left_denser ? t.right.density : t.left.density;
+  const double ratio = rho_dense / rho_thin;
+  const double dx = 1.0 / s.resolution;  // densest region's spacing
+  const int layers = static_cast<int>(c.integer("problem.transverse_layers"));
+  int layers_thin = D == 1 ? 1 : std::max(1, static_cast<int>(std::lround(layers / std::pow(ratio, 1.0 / D))));
+  const double transverse_ratio = D == 1 ? 1.0 : static_cast<double>(layers) / layers_thin;
+  const double along_ratio = ratio / std::pow(transverse_ratio, D - 1);
+  const double extent_dense = 2.0 * (left_denser ? t.interface : t.length - t.interface);
+  const double extent_thin = 2.0 * (left_denser ? t.length - t.interface : t.interface);
+  const double n_dense = extent_dense / dx;
+  const double n_thin = extent_thin / (dx * along_ratio);
+  auto whole = [](double x) { return std::abs(x - std::round(x)) < 1e-6 * std::max(1.0, x); };
+  if (!whole(n_dense) || !whole(n_thin) || std::round(n_thin) < 1) {
+    std::ostringstream out;
+    out << s.source << ": problem.resolution = " << s.resolution << " gives " << n_dense
+        << " and " << n_thin << " particles along the two states; both must be whole numbers "
+        << "for equal-mass particles with the exact densities " << rho_dense << " and "
+        << rho_thin << ". Pick a resolution that makes "
+        << extent_dense << " * resolution and " << extent_thin << " * resolution / "
+        << along_ratio << " whole";
+    if (D > 1) out << " (or change problem.transverse_layers)";
+    throw ConfigError(out.str());
+  }
+  t.dx_left = dx;
+  t.layers_left = left_denser ? layers : layers_thin;
+  t.layers_right = left_denser ? layers_thin : layers;
+  t.count_left = std::lround(left_denser ? n_dense : n_thin);
+  t.count_right = std::lround(left_denser ? n_thin : n_dense);
+  t.width = layers * dx;
+  return t;
+}
+
+struct ShockTube {
+  static constexpr const char* name = "shock_tube";
+  static constexpr const char* description = "Riemann problem in a periodic double tube";
+
+  static Schema keys() {
+    return {
+        real_list_key("problem.left", "[1.0, 0.0, 1.0]", "left state (density, velocity, pressure)", 3),
+        real_list_key("problem.right", "[0.125, 0.0, 0.1]", "right state (density, velocity, pressure)", 3),
+        positive_key("problem.length", 1.0, "tube length L; the box is the double tube [0, 2L)"),
+        positive_key("problem.interface", 0.5, "position of the discontinuity in (0, L)"),
+        integer_key("problem.transverse_layers", 12,
+                    "2D/3D: lattice layers of the denser state across the tube (periodic)", 1, 1000),
+    };
+  }
+
+  template <int D>
+  static InitialState<D> generate(const Scene& s) {
+    const TubeLayout t = layout<D>(s);
+    for (const auto* state : {&t.left, &t.right})
+      if (!(state->density > 0.0) || state->pressure < 0.0)
+        throw ConfigError(s.source + ": problem.left/right need density > 0 and pressure >= 0");
+    const EquationOfState eos =
+        EquationOfState::from_name(s.eos, s.gamma, s.isothermal_sound_speed);
+    InitialState<D> out;
+    out.domain.lower.setZero();
+    out.domain.upper.setConstant(t.width);
+    out.domain.upper[0] = 2.0 * t.length;
+    // Left state spans [-x0, x0) (wrapping), right state [x0, 2L - x0).
+    const double x0 = t.interface;
+    std::vector<VecArray<D>> blocks;
+    std::vector<const analytic::GasState*> states;
+    for (int side = 0; side < 2; ++side) {
+      Vec<D> lower = out.domain.lower, upper = out.domain.upper;
+      lower[0] = side == 0 ? -x0 : x0;
+      upper[0] = side == 0 ? x0 : 2.0 * t.length - x0;
+      Eigen::Matrix<int, D, 1> counts;
+      counts.setConstant(side == 0 ? t.layers_left : t.layers_right);
+      counts[0] = static_cast<int>(side == 0 ? t.count_left : t.count_right);
+      blocks.push_back(regular_lattice<D>(lower, upper, counts));
+      states.push_back(side == 0 ? &t.left : &t.right);
+    }
+    const Eigen::Index n = blocks[0].cols() + blocks[1].cols();
+    Particles<D>& p = out.particles;
+    p.resize(n);
+    const double box_volume = out.domain.size().prod();
+    const double mass = (t.left.density * 2 * x0 + t.right.density * 2 * (t.length - x0)) *
+                        box_volume / (2.0 * t.length) / static_cast<double>(n);
+    Eigen::Index i = 0;
+    for (int side = 0; side < 2; ++side) {
+      const analytic::GasState& st = *states[side];
+      for (Eigen::Index k = 0; k < blocks[side].cols(); ++k, ++i) {
+        p.position.col(i) = blocks[side].col(k);
+        out.domain.wrap(p.position.col(i));
+        // The mirror tube moves the other way: velocity is odd about x = L.
+        const bool mirror = p.position(0, i) >= t.length;
+        p.velocity(0, i) = mirror ? -st.velocity : st.velocity;
+        p.internal_energy[i] = eos.internal_energy(st.density, st.pressure);
+        p.mass[i] = mass;
+        p.id[i] = i;
+        p.smoothing_length[i] = s.eta * std::pow(mass / st.density, 1.0 / D);
+      }
+    }
+    jitter_positions(p, out.domain, s.jitter, t.dx_left, s.seed);
+    return out;
+  }
+
+  template <int D>
+  static Comparison compare(const Scene& s, const Particles<D>& p, const Domain<D>&, double time) {
+    const TubeLayout t = layout<D>(s);
+    const analytic::RiemannSolver exact(t.left, t.right, s.gamma);
+    // Part of [0, L] that neither the tube's own waves leaving it nor the
+    // mirror tube's waves have reached, less two kernel supports.
+    const double margin = 2.0 * Kernel::from_name(s.kernel_name, D).support() *
+                          (p.size() ? p.smoothing_length.maxCoeff() : 0.0);
+    const double x0 = t.interface;
+    const double mirror_left = -x0 - exact.leftmost_speed() * time;
+    const double mirror_right = 2.0 * t.length - x0 - exact.rightmost_speed() * time;
+    const double lo = mirror_left > 0.0 ? mirror_left + margin : 0.0;
+    const double hi = mirror_right < t.length ? mirror_right - margin : t.length;
+    double err[3] = {0, 0, 0}, scale[3] = {0, 0, 0};
+    long count = 0;
+    for (Eigen::Index i = 0; i < p.size(); ++i) {
+      const double x = p.position(0, i);
+      if (x < lo || x > hi) continue;
+      const analytic::GasState e = time > 0 ? exact.sample((x - x0) / time)
+                                            : (x < x0 ? t.left : t.right);
+      const double sim[3] = {p.density[i], p.velocity(0, i), p.pressure[i]};
+      const double ex[3] = {e.density, e.velocity, e.pressure};
+      for (int q = 0; q < 3; ++q) {
+        err[q] += std::abs(sim[q] - ex[q]);
+        scale[q] += std::abs(ex[q]);
+      }
+      ++count;
+    }
+    Comparison c;
+    std::ostringstream region;
+    region << count << " particles with " << lo << " <= x <= " << hi;
+    c.region = region.str();
+    const char* names[3] = {"density", "velocity", "pressure"};
+    for (int q = 0; q < 3; ++q) {
+      const double l1 = count ? err[q] / count : std::nan("");
+      const double rel = scale[q] > 0 ? err[q] / scale[q] : std::nan("");
+      c.metrics.push_back({std::string("L1_") + names[q], l1,
+                           std::string("mean |") + names[q] + " - exact| over the region"});
+      c.metrics.push_back({std::string("L1_") + names[q] + "_relative", rel,
+                           std::string("L1_") + names[q] + " / mean |exact " + names[q] + "|"});
+    }
+    return c;
+  }
+
+  static ExactProfile profile(const Scene& s, double time, int samples) {
+    const TubeLayout t = layout<1>(s);
+    const analytic::RiemannSolver exact(t.left, t.right, s.gamma);
+    ExactProfile out{"x", {"density", "velocity", "pressure", "internal_energy"}, {}};
+    for (int k = 0; k < samples; ++k) {
+      const double x = t.length * (k + 0.5) / samples;
+      const analytic::GasState e = time > 0 ? exact.sample((x - t.interface) / time)
+                                            : (x < t.interface ? t.left : t.right);
+      const double u = e.density > 0 ? e.pressure / ((s.gamma - 1.0) * e.density) : 0.0;
+      out.rows.push_back({x, e.density, e.velocity, e.pressure, u});
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+ProblemGenerator shock_tube_generator() { return make_generator<ShockTube>(); }
+
+}  // namespace sph

@@ -1,0 +1,273 @@
+#include "sph/scene.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "sph/kernel.hpp"
+#include "sph/problems.hpp"
+
+namespace sph {
+
+namespace {
+
+std::string join(const std::vector<std::string>& words) {
+  std::string out;
+  for (std::size_t i = 0; i < words.size(); ++i) out += (i ? ", " : "") + words[i];
+  return out;
+}
+
+const std::vector<std::string> kIntegrators{"leapfrog", "arkode"};
+const std::vector<std::string> kArkodeMethods{"heun_euler_2", "bogacki_shampine_3",
+                                              "zonneveld_4", "dormand_prince_5"};
+
+// The keys every scene shares. Each description is what `--dry-run` and the
+// error messages show.
+Schema common_keys() {
+  const double inf = std::numeric_limits<double>::infinity();
+  return {
+      required_string_key("problem.generator", "which problem builds the particles",
+                          problem_generator_names()),
+      string_key("problem.description", "", "one line shown by `sph list`"),
+      integer_key("problem.dimension", 1, "number of spatial dimensions", 1, 3),
+      positive_key("problem.resolution", 100.0,
+                   "particles per unit length in the densest region (N grows as resolution^D)"),
+      real_key("problem.jitter", 0.0, "random displacement of the initial lattice, in spacings",
+               0.0, 0.5),
+      integer_key("problem.seed", 1, "seed of the random jitter", 0),
+      positive_key("time.end", 1.0, "end time of the run"),
+      positive_key("time.dt_floor", 1e-12, "a step below this is an error (time-step collapse)"),
+      integer_key("time.max_steps", 10000000, "a run needing more steps stops with an error", 1),
+      real_key("output.every", 0.0, "interval between snapshots; 0 writes only at time.end", 0.0),
+      real_list_key("output.times", "[]", "explicit snapshot times (override output.every)"),
+      integer_key("output.statistics_every", 1, "steps between rows of statistics.csv", 1),
+      string_key("kernel.name", "cubic_spline", "smoothing kernel", Kernel::names()),
+      positive_key("kernel.eta", 1.2, "h = eta (m/rho)^(1/D); 1.2 gives ~58 neighbours in 3D"),
+      positive_key("density.tolerance", 1e-6, "relative convergence of the h iteration"),
+      integer_key("density.max_iterations", 50, "limit of the h iteration per particle", 1, 1000),
+      string_key("integrator.name", "leapfrog", "time integrator", kIntegrators),
+      real_key("integrator.cfl", 0.3, "Courant number C_cour: dt <= C_cour h / v_sig", 0.0, 1.0,
+               true),
+      real_key("integrator.force_factor", 0.25, "C_force: dt <= C_force sqrt(h/|a|)", 0.0, 1.0,
+               true),
+      real_key("integrator.fixed_dt", 0.0, "leapfrog only: a fixed step instead of the CFL step",
+               0.0),
+      string_key("integrator.method", "bogacki_shampine_3", "arkode only: explicit Butcher table",
+                 kArkodeMethods),
+      positive_key("integrator.rtol", 1e-4, "arkode only: relative tolerance"),
+      positive_key("integrator.atol", 1e-8,
+                   "arkode only: absolute tolerance, scaled per component (see README)"),
+      integer_key("integrator.max_steps", 100000, "arkode only: steps allowed per output interval",
+                  1),
+      string_key("eos.name", "ideal_gas", "equation of state", {"ideal_gas", "isothermal"}),
+      real_key("eos.gamma", 5.0 / 3.0, "adiabatic index of the ideal gas", 1.0, inf, true),
+      positive_key("eos.sound_speed", 1.0, "isothermal sound speed"),
+      string_list_key("effects.enabled", "[]", "effects to compute; nothing else is computed",
+                      known_effects()),
+  };
+}
+
+Schema effect_keys(const std::string& effect) {
+  if (effect == "artificial_viscosity")
+    return {
+        real_key("effects.artificial_viscosity.alpha", 1.0, "viscosity parameter alpha", 0.0),
+        real_key("effects.artificial_viscosity.beta", 2.0, "signal-velocity coefficient beta",
+                 0.0),
+        bool_key("effects.artificial_viscosity.balsara", false, "Balsara (1995) shear limiter"),
+        string_key("effects.artificial_viscosity.switch", "none",
+                   "time-dependent alpha_i (Morris & Monaghan 1997)", {"none", "morris_monaghan"}),
+        real_key("effects.artificial_viscosity.alpha_min", 0.1, "switch: floor of alpha_i", 0.0),
+        real_key("effects.artificial_viscosity.alpha_max", 1.0, "switch: ceiling of alpha_i",
+                 0.0),
+        positive_key("effects.artificial_viscosity.decay", 0.1,
+                     "switch: decay constant l in tau = h / (l c)"),
+    };
+  if (effect == "artificial_conductivity")
+    return {real_key("effects.artificial_conductivity.alpha_u", 1.0,
+                     "conductivity parameter alpha_u (Price 2008)", 0.0)};
+  if (effect == "external_gravity")
+    return {real_list_key("effects.external_gravity.acceleration", "[0.0, 0.0, 0.0]",
+                          "uniform acceleration (x, y, z)", 3)};
+  return {};
+}
+
+std::vector<std::string> raw_string_list(const toml::table& document, const std::string& path) {
+  std::vector<std::string> out;
+  if (const toml::array* list = document.at_path(path).as_array())
+    for (const auto& entry : *list)
+      if (const auto* s = entry.as_string()) out.push_back(s->get());
+  return out;
+}
+
+std::string line_of(const toml::node* node, const std::string& source) {
+  if (!node || node->source().begin.line == 0) return source;
+  return source + ":" + std::to_string(node->source().begin.line);
+}
+
+}  // namespace
+
+Schema scene_schema(const toml::table& document, const std::string& source) {
+  Schema schema = common_keys();
+  const std::string generator = document.at_path("problem.generator").value_or(std::string{});
+  if (!generator.empty()) {
+    const auto names = problem_generator_names();
+    if (std::find(names.begin(), names.end(), generator) != names.end()) {
+      const Schema extra = find_generator(generator).keys();
+      schema.insert(schema.end(), extra.begin(), extra.end());
+    }
+    // An unknown generator is reported by validation, with the choices.
+  }
+  const std::vector<std::string> enabled = raw_string_list(document, "effects.enabled");
+  for (const auto& effect : enabled) {
+    const Schema extra = effect_keys(effect);
+    schema.insert(schema.end(), extra.begin(), extra.end());
+  }
+  // A parameter table for an effect that is not enabled is a mistake the
+  // user must hear about: it would otherwise be silently ignored.
+  if (const toml::table* effects = document.at_path("effects").as_table()) {
+    for (auto&& [key, value] : *effects) {
+      const std::string name(key.str());
+      if (!value.is_table()) continue;
+      const auto& known = known_effects();
+      const bool is_known = std::find(known.begin(), known.end(), name) != known.end();
+      const bool is_enabled = std::find(enabled.begin(), enabled.end(), name) != enabled.end();
+      if (!is_known)
+        throw ConfigError(line_of(&value, source) + ": [effects." + name +
+                          "] names an unknown effect; known effects: " + join(known));
+      if (!is_enabled)
+        throw ConfigError(line_of(&value, source) + ": [effects." + name +
+                          "] gives parameters for '" + name +
+                          "', which is not in effects.enabled = [" + join(enabled) +
+                          "]; add it there or remove the table (known effects: " + join(known) +
+                          ")");
+    }
+  }
+  return schema;
+}
+
+std::filesystem::path problems_directory() {
+  namespace fs = std::filesystem;
+  if (fs::is_directory("problems")) return fs::absolute("problems");
+  return fs::path(SPH_SOURCE_DIR) / "problems";
+}
+
+std::filesystem::path find_scene_file(const std::string& name_or_path) {
+  namespace fs = std::filesystem;
+  const fs::path given(name_or_path);
+  if (fs::is_regular_file(given)) return given;
+  for (const fs::path& dir : {fs::path("problems"), fs::path(SPH_SOURCE_DIR) / "problems"}) {
+    const fs::path candidate = dir / (name_or_path + ".toml");
+    if (fs::is_regular_file(candidate)) return candidate;
+  }
+  std::vector<std::string> names;
+  if (fs::is_directory(problems_directory()))
+    for (const auto& entry : fs::directory_iterator(problems_directory()))
+      if (entry.path().extension() == ".toml") names.push_back(entry.path().stem().string());
+  std::sort(names.begin(), names.end());
+  std::string message = "no scene '" + name_or_path +
+                        "': not a file, and not a name in problems/ (known: " + join(names) + ")";
+  const std::string close = nearest(name_or_path, names);
+  if (!close.empty()) message += "; did you mean '" + close + "'?";
+  throw ConfigError(message);
+}
+
+namespace {
+
+Scene resolve(toml::table document, const std::string& name, const std::string& source,
+              const std::vector<std::string>& overrides) {
+  Schema schema = scene_schema(document, source);
+  for (const auto& assignment : overrides) {
+    apply_override(document, assignment, schema);
+    schema = scene_schema(document, source);  // an override may enable an effect
+  }
+  Scene s;
+  s.name = name;
+  s.source = source;
+  s.config = Config(document, schema, source);
+  const Config& c = s.config;
+  s.generator = c.string("problem.generator");
+  s.dimension = static_cast<int>(c.integer("problem.dimension"));
+  s.resolution = c.real("problem.resolution");
+  s.jitter = c.real("problem.jitter");
+  s.seed = c.integer("problem.seed");
+  s.t_end = c.real("time.end");
+  s.dt_floor = c.real("time.dt_floor");
+  s.max_steps = c.integer("time.max_steps");
+  s.statistics_every = c.integer("output.statistics_every");
+  s.kernel_name = c.string("kernel.name");
+  s.eta = c.real("kernel.eta");
+  s.h_tolerance = c.real("density.tolerance");
+  s.h_max_iterations = c.integer("density.max_iterations");
+  s.integrator = c.string("integrator.name");
+  s.cfl = c.real("integrator.cfl");
+  s.force_factor = c.real("integrator.force_factor");
+  s.fixed_dt = c.real("integrator.fixed_dt");
+  s.method = c.string("integrator.method");
+  s.rtol = c.real("integrator.rtol");
+  s.atol = c.real("integrator.atol");
+  s.arkode_max_steps = c.integer("integrator.max_steps");
+  s.eos = c.string("eos.name");
+  s.gamma = c.real("eos.gamma");
+  s.isothermal_sound_speed = c.real("eos.sound_speed");
+
+  EffectSettings& e = s.effects;
+  e.enabled = c.string_list("effects.enabled");
+  auto on = [&](const char* name) {
+    return std::find(e.enabled.begin(), e.enabled.end(), name) != e.enabled.end();
+  };
+  e.viscosity = on("artificial_viscosity");
+  e.conductivity = on("artificial_conductivity");
+  e.gravity = on("external_gravity");
+  if (e.viscosity) {
+    auto& v = e.viscosity_settings;
+    v.alpha = c.real("effects.artificial_viscosity.alpha");
+    v.beta = c.real("effects.artificial_viscosity.beta");
+    v.balsara = c.boolean("effects.artificial_viscosity.balsara");
+    v.switch_kind = c.string("effects.artificial_viscosity.switch");
+    v.alpha_min = c.real("effects.artificial_viscosity.alpha_min");
+    v.alpha_max = c.real("effects.artificial_viscosity.alpha_max");
+    v.decay = c.real("effects.artificial_viscosity.decay");
+    if (v.time_dependent() && v.alpha_min > v.alpha_max)
+      throw ConfigError(source + ": effects.artificial_viscosity.alpha_min (" +
+                        std::to_string(v.alpha_min) + ") must not exceed alpha_max (" +
+                        std::to_string(v.alpha_max) + ")");
+  }
+  if (e.conductivity) e.conductivity_settings.alpha_u = c.real("effects.artificial_conductivity.alpha_u");
+  if (e.gravity) {
+    const auto g = c.real_list("effects.external_gravity.acceleration");
+    std::copy(g.begin(), g.end(), e.gravity_acceleration.begin());
+  }
+
+  // Output schedule: explicit times, or every interval, always ending at t_end.
+  std::vector<double> times = c.real_list("output.times");
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    if (!(times[k] > 0.0) || times[k] > s.t_end || (k > 0 && times[k] <= times[k - 1])) {
+      std::ostringstream out;
+      out << source << ": output.times must be increasing, positive and at most time.end = "
+          << s.t_end << " (entry " << k << " is " << times[k] << ")";
+      throw ConfigError(out.str());
+    }
+  }
+  const double every = c.real("output.every");
+  if (times.empty() && every > 0.0) {
+    const long count = static_cast<long>(std::floor(s.t_end / every * (1.0 + 1e-12)));
+    for (long k = 1; k <= count; ++k) times.push_back(std::min(k * every, s.t_end));
+  }
+  if (times.empty() || times.back() < s.t_end * (1.0 - 1e-12)) times.push_back(s.t_end);
+  times.back() = s.t_end;
+  s.output_times = times;
+  return s;
+}
+
+}  // namespace
+
+Scene load_scene(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
+  return resolve(parse_toml_file(path), path.stem().string(), path.string(), overrides);
+}
+
+Scene load_scene_text(const std::string& text, const std::string& name,
+                      const std::string& source_name, const std::vector<std::string>& overrides) {
+  return resolve(parse_toml(text, source_name), name, source_name, overrides);
+}
+
+}  // namespace sph
