@@ -100,7 +100,8 @@ Kernel b_spline(std::string name, int dimension, int exponent,
     Polynomial piece{{0.0}};
     for (const auto& term : terms) {
       if (term.centre >= knots[k + 1]) {
-        const Polynomial bracket{{term.centre, -1.0}};
+        // centre - q = (centre - right knot) + t, t = right knot - q
+        const Polynomial bracket{{term.centre - knots[k + 1], 1.0}};
         piece = piece + bracket.power(exponent).scaled(term.coefficient);
       }
     }
@@ -111,9 +112,10 @@ Kernel b_spline(std::string name, int dimension, int exponent,
 
 // Wendland function psi(x) = (1-x)^n * p(x) on [0, 1), used as w(q) = psi(q/2).
 Kernel wendland(std::string name, int dimension, int exponent, const Polynomial& factor) {
-  const Polynomial one_minus_x{{1.0, -1.0}};
-  const Polynomial psi = one_minus_x.power(exponent) * factor;
-  return Kernel(std::move(name), dimension, {0.0, 2.0}, {psi.composed_linear(0.0, 0.5)});
+  // x = q/2 = 1 - t/2, so (1 - x)^n = (t/2)^n exactly.
+  const Polynomial half_t{{0.0, 0.5}};
+  return Kernel(std::move(name), dimension, {0.0, 2.0},
+                {half_t.power(exponent) * factor.composed_linear(1.0, -0.5)});
 }
 
 }  // namespace
@@ -137,12 +139,15 @@ Kernel::Kernel(std::string name, int dimension, std::vector<double> knots,
   };
   double integral = 0.0, second_moment = 0.0;
   for (std::size_t k = 0; k < pieces.size(); ++k) {
-    const Polynomial dw = pieces[k].derivative();
+    // Pieces are polynomials in t = knots[k+1] - q; dq = -dt.
+    const Polynomial dp = pieces[k].derivative();
     w_.push_back(to_coefficients(pieces[k]));
-    dw_.push_back(to_coefficients(dw));
-    d2w_.push_back(to_coefficients(dw.derivative()));
-    integral += pieces[k].integral_times_power(dimension - 1, knots_[k], knots_[k + 1]);
-    second_moment += pieces[k].integral_times_power(dimension + 1, knots_[k], knots_[k + 1]);
+    dw_.push_back(to_coefficients(dp.scaled(-1.0)));
+    d2w_.push_back(to_coefficients(dp.derivative()));
+    const double right = knots_[k + 1], width = right - knots_[k];
+    const Polynomial q_of_t{{right, -1.0}};
+    integral += (pieces[k] * q_of_t.power(dimension - 1)).integral_times_power(0, 0.0, width);
+    second_moment += (pieces[k] * q_of_t.power(dimension + 1)).integral_times_power(0, 0.0, width);
   }
   // The seed's rule, term by term: 1/sigma = S_D ∫ w q^(D-1) dq.
   sigma_ = 1.0 / (unit_sphere_surface(dimension) * integral);
@@ -154,14 +159,14 @@ double Kernel::evaluate(double q, const std::vector<Coefficients>& pieces) const
   if (q < 0.0 || q >= support_) return 0.0;
   int piece = 0;
   while (q >= knots_[piece + 1]) ++piece;
-  return horner(pieces[piece], q);
+  return horner(pieces[piece], knots_[piece + 1] - q);
 }
 
 double Kernel::evaluate_left(double q, const std::vector<Coefficients>& pieces) const {
   if (q <= 0.0 || q > support_) return 0.0;
   int piece = 0;
   while (q > knots_[piece + 1]) ++piece;
-  return horner(pieces[piece], q);
+  return horner(pieces[piece], knots_[piece + 1] - q);
 }
 
 double Kernel::neighbour_number(double eta) const {

@@ -5,7 +5,8 @@
 // shared/seeds/on-smoothing-kernels.md). Snapshots store this h.
 //
 // Every kernel here is a piecewise polynomial in q = r/h, so a kernel is data:
-// its pieces' coefficients. dw/dq and d2w/dq2 are derived from them, and the
+// its pieces' coefficients, stored in powers of t = (right knot - q) so that
+// w ~ t^n near the support stays accurate instead of cancelling. dw/dq and d2w/dq2 are derived from them, and the
 // normalisation sigma is integrated exactly from the seed's rule
 //   1/sigma = 2∫w dq (1D), 2π∫w q dq (2D), 4π∫w q² dq (3D).
 // A Kernel is built for one dimension (the Wendland shapes differ in 1D).
@@ -45,7 +46,8 @@ class Kernel {
   static constexpr int kMaxPieces = 3;
 
   // Pieces on consecutive intervals [knots[k], knots[k+1]) with knots[0] = 0
-  // and the last knot the support H.
+  // and the last knot the support H; piece k is a polynomial in
+  // t = knots[k+1] - q.
   Kernel(std::string name, int dimension, std::vector<double> knots,
          std::vector<Polynomial> pieces);
 
@@ -83,8 +85,7 @@ class Kernel {
     return -sigma_ / (h_to_dim(h) * h) * (dimension_ * w(q) + q * dw_dq(q));
   }
 
-  // The three quantities the density loop needs, from one piece lookup:
-  // W, dW/dr and dW/dh.
+  // What the density loop needs, from one piece lookup: W and dW/dh.
   void density_terms(double r, double h_inv, double& W_out, double& dW_dh_out) const {
     const double q = r * h_inv;
     const double norm = sigma_ * pow_dim(h_inv);
@@ -95,8 +96,9 @@ class Kernel {
       return;
     }
     while (q >= knots_[piece + 1]) ++piece;
-    const double wq = horner(w_[piece], q);
-    const double dwq = horner(dw_[piece], q);
+    const double t = knots_[piece + 1] - q;
+    const double wq = horner(w_[piece], t);
+    const double dwq = horner(dw_[piece], t);
     W_out = norm * wq;
     dW_dh_out = -norm * h_inv * (dimension_ * wq + q * dwq);
   }
@@ -107,7 +109,7 @@ class Kernel {
     if (q >= support_ || r == 0.0) return 0.0;
     int piece = 0;
     while (q >= knots_[piece + 1]) ++piece;
-    return sigma_ * pow_dim(h_inv) * h_inv * horner(dw_[piece], q) / r;
+    return sigma_ * pow_dim(h_inv) * h_inv * horner(dw_[piece], knots_[piece + 1] - q) / r;
   }
 
   template <int D>

@@ -9,9 +9,8 @@
 // the normalisations with published closed forms.
 //
 // Tolerances near the support edge are stated against round-off of the
-// kernel's monomial evaluation (about 1e-13 w(0) for the Wendland C6 kernel);
-// the DISABLED_ test at the end is the strict version, which fails today (see
-// its comment).
+// kernel's polynomial evaluation; the test at the end checks the strict
+// behaviour near the support that evaluation in powers of (H - q) gives.
 
 #include <gtest/gtest.h>
 
@@ -650,12 +649,11 @@ TEST_P(KernelDeltaProperty, NormalisedEstimateConvergesSecondOrderAtEta1p2) {
 // 10. Known values.
 
 TEST_P(KernelKnownValues, NormalisationMatchesPublishedValue) {
-  // 1e-14 for the low-degree splines; the degree-8..11 Wendland expansions in
-  // powers of q lose about three digits to cancellation (Wendland C6 3D is off
-  // by 8.4e-13 relative today), so they get 2e-12.
+  // 1e-14 for the low-degree splines; the degree-8..11 Wendland expansions
+  // lose digits to cancellation in the exact integration (about 1e-13).
   const double expected = published_sigma(GetParam().name, dim());
   const double tolerance = GetParam().name.starts_with("wendland_c") && GetParam().name != "wendland_c2"
-                               ? 2e-12
+                               ? 5e-13
                                : 1e-14;
   EXPECT_NEAR(kernel_.normalisation(), expected, tolerance * expected);
 }
@@ -718,16 +716,13 @@ TEST(KernelRegistry, BadDimensionThrows) {
 }
 
 // ---------------------------------------------------------------------------
-// Strict behaviour near the support, which the kernel does NOT have today:
-// each piece is stored as a polynomial in powers of q, so near q = H, where
-// w ~ (H - q)^n, the value is a sum of O(1) terms that cancel, and w, w' come
-// out as round-off noise of either sign (w < 0 from H - q ~ 0.03 and w rising
-// from H - q ~ 0.1 for Wendland C6 in 2D/3D; magnitude up to ~2e-13 w(0)), and
-// W(fl(H h), h) is noise instead of 0 when r / h rounds to just below H.
-// Evaluating each piece in powers of t = (right knot - q) removes this.
-// Run with --gtest_also_run_disabled_tests.
+// Strict behaviour near the support: pieces stored in powers of q would make
+// w ~ (H - q)^n a sum of O(1) terms that cancel, so w and w' would come out as
+// round-off noise of either sign (w < 0 from H - q ~ 0.03 for Wendland C6),
+// and W(fl(H h), h) noise instead of 0. Pieces in powers of t = (right knot -
+// q) keep w strictly positive and decreasing up to H.
 
-TEST_P(KernelNearSupportRoundoff, DISABLED_StrictlyPositiveAndMonotoneUpToSupport) {
+TEST_P(KernelNearSupportRoundoff, StrictlyPositiveAndMonotoneUpToSupport) {
   const auto q = dense_samples(kernel_, 200000);
   int non_positive = 0, rises = 0, positive_slopes = 0;
   for (std::size_t i = 0; i < q.size(); ++i) {
