@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <limits>
 #include <sstream>
 
@@ -20,12 +21,19 @@ std::string describe_position(const Vec<D>& x) {
 }
 
 // Why a particle stopped before converging.
-enum class Outcome { converged, needs_wider_cells, no_root, not_converged };
+enum class Outcome { converged, no_root, not_converged };
 
 struct Candidate {
   double r;
   double m;
+  std::int32_t j;
 };
+
+// Gather radius / support: h changes by well under this between steps.
+constexpr double kGatherMargin = 1.05;
+// Cell side / smallest gather radius: cells of half the radius (5^D of them
+// searched) visit fewer candidates than 3^D cells of the full radius.
+constexpr double kCellFraction = 0.5;
 
 struct ParticleResult {
   Outcome outcome = Outcome::converged;
@@ -40,10 +48,9 @@ void gather(const CellList<D>& cells, const Particles<D>& p, const Domain<D>& do
   out.clear();
   const Vec<D> xi = p.position.col(i);
   const double r2_max = radius * radius;
-  cells.for_each_candidate(xi, [&](std::int32_t j) {
-    if (j == i) return;
-    const double r2 = domain.separation(xi, p.position.col(j)).squaredNorm();
-    if (r2 < r2_max) out.push_back({std::sqrt(r2), p.mass[j]});
+  cells.for_each_candidate(xi, radius, [&](std::int32_t j, const double* xj) {
+    const double r2 = domain.separation(xi, Eigen::Map<const Vec<D>>(xj)).squaredNorm();
+    if (r2 < r2_max && j != i) out.push_back({std::sqrt(r2), p.mass[j], j});
   });
 }
 
@@ -58,18 +65,15 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
   ParticleResult result;
   double h = p.smoothing_length[i];
   double lo = 0.0, hi = std::numeric_limits<double>::infinity();
-  double radius = std::min(cells.max_radius(), 1.25 * support * h);
+  // Gather a little beyond the support so that the small changes of h from
+  // one step to the next need no new search; search again when h outgrows it.
+  double radius = std::min(cells.radius_limit(), kGatherMargin * support * h);
   gather(cells, p, domain, i, radius, candidates);
 
   for (int it = 1; it <= settings.max_iterations; ++it) {
     result.iterations = it;
     if (support * h > radius) {
-      if (radius >= cells.max_radius()) {
-        result.outcome = Outcome::needs_wider_cells;
-        result.h = h;
-        return result;
-      }
-      radius = std::min(cells.max_radius(), 1.25 * support * h);
+      radius = std::min(cells.radius_limit(), kGatherMargin * support * h);
       gather(cells, p, domain, i, radius, candidates);
     }
     const double h_inv = 1.0 / h;
@@ -98,6 +102,9 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
       result.omega = 1.0 + h / (D * rho) * drho_dh;
       return result;
     }
+    // A step past the limit does not show the root is beyond it: try the
+    // limit itself first, and give up only if f < 0 there too.
+    if (h_next > h_limit && h < h_limit) h_next = h_limit;
     if (h_next > h_limit) {
       result.outcome = Outcome::no_root;
       result.h = h;
@@ -118,7 +125,8 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
 
 template <int D>
 DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
-                                  const DensitySettings& settings, CellList<D>& cells) {
+                                  const DensitySettings& settings, CellList<D>& cells,
+                                  NeighbourList* gathered) {
   DensityStatistics stats;
   const Eigen::Index n = p.size();
   if (n == 0) return stats;
@@ -138,79 +146,95 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
     p.smoothing_length[i] = std::min(p.smoothing_length[i], 0.999 * h_limit);
   }
 
-  std::vector<Eigen::Index> pending(n);
-  for (Eigen::Index i = 0; i < n; ++i) pending[i] = i;
-  double cell_h = p.smoothing_length.maxCoeff();
-  cells.build(p.position, domain, support * cell_h * 1.1);
-  ++stats.cell_rebuilds;
+  // Cells sized for the smallest support; particles with a larger h search
+  // more cells (CellList::for_each_candidate with a radius), so none is missed
+  // and the list needs no rebuild when h grows.
+  cells.build(p.position, domain, kCellFraction * kGatherMargin * support * p.smoothing_length.minCoeff());
+  stats.cell_rebuilds = 1;
 
+  // Each thread keeps the gather lists (r < H h_i at the final h) of the
+  // particles it solved; they are assembled in particle order afterwards, so
+  // the result does not depend on the thread count.
   std::vector<ParticleResult> results(n);
-  while (!pending.empty()) {
-    const auto count = static_cast<std::int64_t>(pending.size());
+  std::vector<std::vector<std::int32_t>> thread_lists(omp_get_max_threads());
+  std::vector<std::int64_t> list_start(gathered ? n : 0);
+  std::vector<int> list_thread(gathered ? n : 0);
+  std::vector<std::int32_t> list_count(gathered ? n : 0);
 #pragma omp parallel
-    {
-      std::vector<Candidate> candidates;
+  {
+    std::vector<Candidate> candidates;
+    std::vector<std::int32_t>& own = thread_lists[omp_get_thread_num()];
+    own.clear();
 #pragma omp for schedule(dynamic, 64)
-      for (std::int64_t k = 0; k < count; ++k) {
-        const Eigen::Index i = pending[k];
-        results[i] = solve_particle(cells, p, domain, kernel, settings, i, h_limit, candidates);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      results[i] = solve_particle(cells, p, domain, kernel, settings, i, h_limit, candidates);
+      if (gathered) {
+        list_thread[i] = omp_get_thread_num();
+        list_start[i] = static_cast<std::int64_t>(own.size());
+        const double reach = support * results[i].h;
+        for (const Candidate& c : candidates)
+          if (c.r < reach) own.push_back(c.j);
+        std::sort(own.begin() + list_start[i], own.end());
+        list_count[i] = static_cast<std::int32_t>(own.size() - list_start[i]);
       }
-    }
-    std::vector<Eigen::Index> wider;
-    double h_needed = 0.0;
-    for (Eigen::Index i : pending) {
-      const ParticleResult& r = results[i];
-      stats.iterations += r.iterations;
-      stats.kernel_evaluations += r.evaluations;
-      std::ostringstream why;
-      why.precision(10);
-      switch (r.outcome) {
-        case Outcome::converged:
-          p.smoothing_length[i] = r.h;
-          p.density[i] = r.rho;
-          p.omega[i] = r.omega;
-          break;
-        case Outcome::needs_wider_cells:
-          p.smoothing_length[i] = r.h;
-          wider.push_back(i);
-          h_needed = std::max(h_needed, r.h);
-          break;
-        case Outcome::no_root:
-          why << "smoothing length of particle " << p.id[i] << " (index " << i << ") at "
-              << describe_position<D>(p.position.col(i)) << " cannot be found: it has too few "
-              << "neighbours (h would exceed " << h_limit << ", the limit the box allows; "
-              << "last bracket [" << r.lo << ", " << r.hi
-              << "]). The particle is isolated: use more particles or a smaller kernel.eta.";
-          throw DensityError(why.str());
-        case Outcome::not_converged:
-          why << "smoothing length of particle " << p.id[i] << " (index " << i << ") at "
-              << describe_position<D>(p.position.col(i)) << " did not converge in "
-              << settings.max_iterations << " iterations (last h " << r.h << ", bracket ["
-              << r.lo << ", " << r.hi << "]); raise density.max_iterations or check the "
-              << "particle distribution";
-          throw DensityError(why.str());
-      }
-    }
-    pending = std::move(wider);
-    if (!pending.empty()) {
-      cell_h = h_needed * 1.25;
-      cells.build(p.position, domain, support * cell_h);
-      ++stats.cell_rebuilds;
     }
   }
-  // The force pass needs every pair within H max(h_i, h_j).
-  if (support * p.smoothing_length.maxCoeff() > cells.max_radius()) {
-    cells.build(p.position, domain, support * p.smoothing_length.maxCoeff());
-    ++stats.cell_rebuilds;
+  if (gathered) {
+    gathered->offset.assign(n + 1, 0);
+    for (Eigen::Index i = 0; i < n; ++i)
+      gathered->offset[i + 1] = gathered->offset[i] + list_count[i];
+    gathered->index.resize(gathered->offset[n]);
+#pragma omp parallel for schedule(static)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const auto& own = thread_lists[list_thread[i]];
+      std::copy(own.begin() + list_start[i], own.begin() + list_start[i] + list_count[i],
+                gathered->index.begin() + gathered->offset[i]);
+    }
+  }
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const ParticleResult& r = results[i];
+    stats.iterations += r.iterations;
+    stats.kernel_evaluations += r.evaluations;
+    if (r.outcome == Outcome::converged) {
+      p.smoothing_length[i] = r.h;
+      p.density[i] = r.rho;
+      p.omega[i] = r.omega;
+      continue;
+    }
+    std::ostringstream why;  // only on failure: a stream costs microseconds
+    why.precision(10);
+    switch (r.outcome) {
+      case Outcome::converged:
+        break;
+      case Outcome::no_root:
+        why << "smoothing length of particle " << p.id[i] << " (index " << i << ") at "
+            << describe_position<D>(p.position.col(i)) << " cannot be found: it has too few "
+            << "neighbours (h would exceed " << h_limit << ", the limit the box allows: "
+            << "on a periodic axis the support H h must fit in half the box; last bracket ["
+            << r.lo << ", " << r.hi << "]). Either the particle is isolated, or the box is too "
+            << "small across for this many neighbours: use more particles or a smaller "
+            << "kernel.eta.";
+        throw DensityError(why.str());
+      case Outcome::not_converged:
+        why << "smoothing length of particle " << p.id[i] << " (index " << i << ") at "
+            << describe_position<D>(p.position.col(i)) << " did not converge in "
+            << settings.max_iterations << " iterations (last h " << r.h << ", bracket ["
+            << r.lo << ", " << r.hi << "]); raise density.max_iterations or check the "
+            << "particle distribution";
+        throw DensityError(why.str());
+    }
   }
   return stats;
 }
 
 template DensityStatistics compute_density<1>(Particles<1>&, const Domain<1>&, const Kernel&,
-                                              const DensitySettings&, CellList<1>&);
+                                              const DensitySettings&, CellList<1>&,
+                                              NeighbourList*);
 template DensityStatistics compute_density<2>(Particles<2>&, const Domain<2>&, const Kernel&,
-                                              const DensitySettings&, CellList<2>&);
+                                              const DensitySettings&, CellList<2>&,
+                                              NeighbourList*);
 template DensityStatistics compute_density<3>(Particles<3>&, const Domain<3>&, const Kernel&,
-                                              const DensitySettings&, CellList<3>&);
+                                              const DensitySettings&, CellList<3>&,
+                                              NeighbourList*);
 
 }  // namespace sph

@@ -16,6 +16,7 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
   const double per_axis_cap = std::max(1.0, std::floor(std::pow(max_cells_total, 1.0 / D)));
   cell_size_ = std::numeric_limits<double>::infinity();
   max_radius_ = std::numeric_limits<double>::infinity();
+  radius_limit_ = std::numeric_limits<double>::infinity();
   lower_ = domain.lower;
   std::int64_t total = 1;
   for (int k = 0; k < D; ++k) {
@@ -33,6 +34,7 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
     if (periodic_[k] && count < 3) reach = 0.5 * length;  // minimum image: half the box
     if (!periodic_[k] && count < 3) reach = std::numeric_limits<double>::infinity();
     max_radius_ = std::min(max_radius_, reach);
+    if (periodic_[k]) radius_limit_ = std::min(radius_limit_, 0.5 * length);
     total *= count;
   }
   start_.assign(total + 1, 0);
@@ -47,6 +49,9 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
   sorted_.resize(n);
   std::vector<std::int64_t> fill(start_.begin(), start_.end() - 1);
   for (Eigen::Index i = 0; i < n; ++i) sorted_[fill[cell_of_[i]]++] = static_cast<std::int32_t>(i);
+  sorted_position_.resize(static_cast<std::size_t>(D) * n);
+  for (Eigen::Index s = 0; s < n; ++s)
+    for (int k = 0; k < D; ++k) sorted_position_[D * s + k] = positions(k, sorted_[s]);
 }
 
 template <int D>
@@ -55,36 +60,91 @@ void build_symmetric_neighbours(const CellList<D>& cells, const VecArray<D>& pos
                                 const Domain<D>& domain, NeighbourList& list) {
   const Eigen::Index n = positions.cols();
   list.offset.assign(n + 1, 0);
-  const double max_h = n ? smoothing_length.maxCoeff() : 0.0;
-  if (support * max_h > cells.max_radius() * (1.0 + 1e-12))
-    throw std::logic_error("cell list too fine for the largest smoothing length");
-  // Two passes (count, then fill) give the same list for any thread count.
+  list.index.clear();
+  if (n == 0) return;
+  if (support * smoothing_length.maxCoeff() > cells.radius_limit())
+    throw std::invalid_argument(
+        "a kernel support H h exceeds half the periodic box: minimum-image neighbours are not "
+        "unique");
+  // 1. Gather lists, r < H h_i, each sorted by index (count, then fill: the
+  //    same result for any thread count).
+  std::vector<std::int64_t> gather_offset(n + 1, 0);
   std::vector<std::int32_t> counts(n, 0);
+  auto for_each_gathered = [&](Eigen::Index i, auto&& take) {
+    const Vec<D> xi = positions.col(i);
+    const double radius = support * smoothing_length[i];
+    cells.for_each_candidate(xi, radius, [&](std::int32_t j) {
+      if (j != i && domain.separation(xi, positions.col(j)).squaredNorm() < radius * radius)
+        take(j);
+    });
+  };
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < n; ++i) {
-    const Vec<D> xi = positions.col(i);
-    const double hi = smoothing_length[i];
     std::int32_t c = 0;
-    cells.for_each_candidate(xi, [&](std::int32_t j) {
-      if (j == i) return;
-      const double radius = support * std::max(hi, smoothing_length[j]);
-      if (domain.separation(xi, positions.col(j)).squaredNorm() < radius * radius) ++c;
-    });
+    for_each_gathered(i, [&](std::int32_t) { ++c; });
+    counts[i] = c;
+  }
+  for (Eigen::Index i = 0; i < n; ++i) gather_offset[i + 1] = gather_offset[i] + counts[i];
+  std::vector<std::int32_t> gathered(gather_offset[n]);
+#pragma omp parallel for schedule(dynamic, 64)
+  for (Eigen::Index i = 0; i < n; ++i) {
+    std::int64_t at = gather_offset[i];
+    for_each_gathered(i, [&](std::int32_t j) { gathered[at++] = j; });
+    std::sort(gathered.begin() + gather_offset[i], gathered.begin() + gather_offset[i + 1]);
+  }
+  NeighbourList gathered_list;
+  gathered_list.offset = std::move(gather_offset);
+  gathered_list.index = std::move(gathered);
+  symmetric_from_gathered(gathered_list, list);
+}
+
+void symmetric_from_gathered(const NeighbourList& g, NeighbourList& list) {
+  const auto n = static_cast<Eigen::Index>(g.offset.size()) - 1;
+  const std::vector<std::int64_t>& gather_offset = g.offset;
+  const std::vector<std::int32_t>& gathered = g.index;
+  list.offset.assign(n + 1, 0);
+  std::vector<std::int32_t> counts(n, 0);
+  // The transpose: i is in j's list when r < H h_j. Filling j in
+  //    increasing order leaves every transposed list sorted.
+  std::vector<std::int64_t> reverse_offset(n + 1, 0);
+  for (std::int32_t j : gathered) ++reverse_offset[j + 1];
+  for (Eigen::Index i = 0; i < n; ++i) reverse_offset[i + 1] += reverse_offset[i];
+  std::vector<std::int32_t> reversed(gathered.size());
+  {
+    std::vector<std::int64_t> fill(reverse_offset.begin(), reverse_offset.end() - 1);
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (std::int64_t s = gather_offset[j]; s < gather_offset[j + 1]; ++s)
+        reversed[fill[gathered[s]]++] = static_cast<std::int32_t>(j);
+  }
+  // The union of the two sorted lists, per particle.
+  auto merge = [&](Eigen::Index i, auto&& take) {
+    std::int64_t a = gather_offset[i], a_end = gather_offset[i + 1];
+    std::int64_t b = reverse_offset[i], b_end = reverse_offset[i + 1];
+    while (a < a_end || b < b_end) {
+      std::int32_t next;
+      if (b == b_end || (a < a_end && gathered[a] < reversed[b])) {
+        next = gathered[a++];
+      } else if (a == a_end || reversed[b] < gathered[a]) {
+        next = reversed[b++];
+      } else {
+        next = gathered[a++];
+        ++b;
+      }
+      take(next);
+    }
+  };
+#pragma omp parallel for schedule(dynamic, 64)
+  for (Eigen::Index i = 0; i < n; ++i) {
+    std::int32_t c = 0;
+    merge(i, [&](std::int32_t) { ++c; });
     counts[i] = c;
   }
   for (Eigen::Index i = 0; i < n; ++i) list.offset[i + 1] = list.offset[i] + counts[i];
   list.index.resize(list.offset[n]);
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < n; ++i) {
-    const Vec<D> xi = positions.col(i);
-    const double hi = smoothing_length[i];
     std::int64_t at = list.offset[i];
-    cells.for_each_candidate(xi, [&](std::int32_t j) {
-      if (j == i) return;
-      const double radius = support * std::max(hi, smoothing_length[j]);
-      if (domain.separation(xi, positions.col(j)).squaredNorm() < radius * radius)
-        list.index[at++] = j;
-    });
+    merge(i, [&](std::int32_t j) { list.index[at++] = j; });
   }
 }
 

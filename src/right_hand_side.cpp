@@ -18,10 +18,11 @@ RightHandSide<D>::RightHandSide(Domain<D> domain, Kernel kernel, DensitySettings
 
 template <int D>
 void RightHandSide<D>::evaluate(Particles<D>& p) {
-  density_stats_ = compute_density(p, domain_, kernel_, density_settings_, cells_);
+  density_stats_ = compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_);
+  density_iterations_ += density_stats_.iterations;
+  density_kernel_evaluations_ += density_stats_.kernel_evaluations;
   eos_.apply(p);
-  build_symmetric_neighbours(cells_, p.position, p.smoothing_length, kernel_.support(), domain_,
-                             neighbours_);
+  symmetric_from_gathered(gathered_, neighbours_);
   PairEffectInputs inputs;
   if (effects_.viscosity) {
     const ViscositySettings& vs = effects_.viscosity_settings;

@@ -6,7 +6,8 @@
 // safeguarded by bisection: rho(h) h^D grows monotonically with h, so the sign
 // of f brackets the unique root. Also stores the grad-h term
 //   Omega_i = 1 + h_i / (D rho_i) Σ_j m_j ∂W(r_ij, h_i)/∂h_i.
-// The cell list is rebuilt, never a neighbour missed, when h outgrows it.
+// No neighbour is missed when h grows: the cell list is queried with each
+// particle's own radius, so a larger h searches more cells.
 #pragma once
 
 #include <stdexcept>
@@ -39,10 +40,13 @@ struct DensityStatistics {
 
 // Updates smoothing_length (the initial values are the starting guesses;
 // zero or negative means "guess from the particle spacing"), density and
-// omega. Builds `cells` so that cells.max_radius() >= H * max h on return.
+// omega. Builds `cells` (sized for the smallest support) for the passes that
+// follow. When `gathered` is given it receives each particle's gather list
+// (j with r < H h_i, sorted), from which the force pass's symmetric list is
+// built without a second search (symmetric_from_gathered).
 template <int D>
 DensityStatistics compute_density(Particles<D>& particles, const Domain<D>& domain,
                                   const Kernel& kernel, const DensitySettings& settings,
-                                  CellList<D>& cells);
+                                  CellList<D>& cells, NeighbourList* gathered = nullptr);
 
 }  // namespace sph

@@ -31,11 +31,16 @@ struct Domain {
   // exactly antisymmetric.
   Eigen::Matrix<double, D, 1> separation(const Eigen::Matrix<double, D, 1>& a,
                                          const Eigen::Matrix<double, D, 1>& b) const {
+    // Positions are kept inside the box, so one image shift suffices; the
+    // comparisons (not std::round, a libm call) keep the pair loops fast.
     Eigen::Matrix<double, D, 1> d = a - b;
     for (int k = 0; k < D; ++k) {
       if (periodic(k)) {
         const double length = upper[k] - lower[k];
-        d[k] -= length * std::round(d[k] / length);
+        if (d[k] > 0.5 * length)
+          d[k] -= length;
+        else if (d[k] < -0.5 * length)
+          d[k] += length;
       }
     }
     return d;

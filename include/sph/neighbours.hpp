@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "sph/domain.hpp"
@@ -37,40 +38,76 @@ class CellList {
   void build(const VecArray<D>& positions, const Domain<D>& domain, double min_cell_size);
 
   double cell_size() const { return cell_size_; }  // smallest side over the axes
-  // The largest radius a query may use without missing a neighbour.
+  // The largest radius for which the 3^D cells around a point are enough.
   double max_radius() const { return max_radius_; }
+  // The largest radius any query may use: half the box on periodic axes
+  // (minimum image), unbounded on open ones.
+  double radius_limit() const { return radius_limit_; }
   const std::array<int, D>& cells_per_axis() const { return cells_; }
 
-  // Calls visit(j) for every particle j in the (distinct) cells around x.
+  // Calls visit(j) for every particle j in the (distinct) 3^D cells around x.
   template <class Visit>
   void for_each_candidate(const Vec<D>& x, Visit&& visit) const {
-    std::array<int, D> centre;
-    for (int k = 0; k < D; ++k) centre[k] = cell_coordinate(x[k], k);
-    std::array<std::array<int, 3>, D> axis_cells;
-    std::array<int, D> axis_count;
+    for_each_candidate(x, cell_size_, visit);
+  }
+
+  // Calls visit(j) — or visit(j, x_j) with a pointer to a cell-ordered copy
+  // of j's position, which streams through memory — for every particle j in
+  // the cells that can hold a point within `radius` of x: as many cells per axis as the radius needs, so a
+  // particle with a large h searches further instead of every particle
+  // paying for the largest h. Each cell is visited once (with few cells on a
+  // periodic axis, offsets that wrap to the same cell are merged).
+  template <class Visit>
+  void for_each_candidate(const Vec<D>& x, double radius, Visit&& visit) const {
+    std::array<int, D> first, count;
     for (int k = 0; k < D; ++k) {
-      int n = 0;
-      for (int offset = -1; offset <= 1; ++offset) {
-        int c = centre[k] + offset;
-        if (periodic_[k]) {
-          c = (c + cells_[k]) % cells_[k];
-        } else if (c < 0 || c >= cells_[k]) {
-          continue;
-        }
-        bool seen = false;  // fewer than three cells: offsets land on the same cell
-        for (int m = 0; m < n; ++m) seen = seen || axis_cells[k][m] == c;
-        if (!seen) axis_cells[k][n++] = c;
+      const int centre = cell_coordinate(x[k], k);
+      const int reach =
+          std::max(1, static_cast<int>(std::ceil(radius * inverse_width_[k] * (1.0 - 1e-12))));
+      if (periodic_[k] && 2 * reach + 1 >= cells_[k]) {
+        first[k] = 0;
+        count[k] = cells_[k];
+      } else if (periodic_[k]) {
+        first[k] = centre - reach;
+        count[k] = 2 * reach + 1;
+      } else {
+        first[k] = std::max(0, centre - reach);
+        count[k] = std::min(cells_[k] - 1, centre + reach) - first[k] + 1;
       }
-      axis_count[k] = n;
     }
+    // Axis 0 is contiguous in the cell numbering: its cells are visited as
+    // one range of the sorted particles (two when it wraps).
     std::array<int, D> pick{};
     while (true) {
-      std::int64_t cell = 0;
-      for (int k = D - 1; k >= 0; --k) cell = cell * cells_[k] + axis_cells[k][pick[k]];
-      for (std::int64_t s = start_[cell]; s < start_[cell + 1]; ++s) visit(sorted_[s]);
-      int k = 0;
-      while (k < D && ++pick[k] == axis_count[k]) pick[k++] = 0;
-      if (k == D) break;
+      std::int64_t row = 0;
+      for (int k = D - 1; k >= 1; --k) {
+        int c = first[k] + pick[k];
+        if (c < 0) c += cells_[k];
+        if (c >= cells_[k]) c -= cells_[k];
+        row = row * cells_[k] + c;
+      }
+      row *= cells_[0];
+      const int lo = first[0], hi = first[0] + count[0];  // [lo, hi)
+      auto visit_range = [&](int a, int b) {
+        for (std::int64_t s = start_[row + a]; s < start_[row + b]; ++s) {
+          if constexpr (std::is_invocable_v<Visit, std::int32_t, const double*>)
+            visit(sorted_[s], sorted_position_.data() + D * s);  // contiguous copy
+          else
+            visit(sorted_[s]);
+        }
+      };
+      if (lo < 0) {
+        visit_range(lo + cells_[0], cells_[0]);
+        visit_range(0, hi);
+      } else if (hi > cells_[0]) {
+        visit_range(lo, cells_[0]);
+        visit_range(0, hi - cells_[0]);
+      } else {
+        visit_range(lo, hi);
+      }
+      int k = 1;
+      while (k < D && ++pick[k] == count[k]) pick[k++] = 0;
+      if (k >= D) break;
     }
   }
 
@@ -90,18 +127,27 @@ class CellList {
   std::array<double, D> inverse_width_{};
   double cell_size_ = 0.0;
   double max_radius_ = 0.0;
+  double radius_limit_ = 0.0;
   std::vector<std::int64_t> start_;
   std::vector<std::int32_t> sorted_;
+  std::vector<double> sorted_position_;  // D per particle, in cell order
   std::vector<std::int64_t> cell_of_;
 };
 
 // Builds the symmetric list: j is a neighbour of i (j != i) when
-// |r_ij| < support * max(h_i, h_j). The cell list must have been built with
-// max_radius() >= support * max h. Deterministic for any thread count.
+// |r_ij| < support * max(h_i, h_j), as the union of the gather lists
+// (r < H h_i) and their transpose, so no particle searches further than its
+// own H h_i. Each particle's neighbours are in increasing index order.
+// Deterministic for any thread count. Throws std::invalid_argument when
+// some H h_i exceeds cells.radius_limit().
 template <int D>
 void build_symmetric_neighbours(const CellList<D>& cells, const VecArray<D>& positions,
                                 const ScalarArray& smoothing_length, double support,
                                 const Domain<D>& domain, NeighbourList& list);
+
+// The same from gather lists already in hand (j with r < H h_i, each sorted
+// by index), e.g. the ones the density pass found: no search at all.
+void symmetric_from_gathered(const NeighbourList& gathered, NeighbourList& list);
 
 // Reference O(N²) search with the same criterion, for tests.
 template <int D>

@@ -60,6 +60,9 @@ class RightHandSide {
   const DensityStatistics& last_density_statistics() const { return density_stats_; }
   std::int64_t evaluations() const { return evaluations_; }
   std::int64_t pair_interactions() const { return pair_interactions_; }
+  // Over all evaluations: h iterations and density-loop kernel evaluations.
+  std::int64_t density_iterations() const { return density_iterations_; }
+  std::int64_t density_kernel_evaluations() const { return density_kernel_evaluations_; }
 
  private:
   Domain<D> domain_;
@@ -68,11 +71,14 @@ class RightHandSide {
   EquationOfState eos_;
   EffectSettings effects_;
   CellList<D> cells_;
-  NeighbourList neighbours_;
+  NeighbourList gathered_;    // r < H h_i, from the density pass
+  NeighbourList neighbours_;  // r < H max(h_i, h_j), for every pair loop
   ScalarArray alpha_effective_;
   DensityStatistics density_stats_;
   std::int64_t evaluations_ = 0;
   std::int64_t pair_interactions_ = 0;
+  std::int64_t density_iterations_ = 0;
+  std::int64_t density_kernel_evaluations_ = 0;
 };
 
 // Conserved totals of a state, for statistics and tests.
