@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "sph/arkode.hpp"
 #include "sph/kernel.hpp"
 #include "sph/problems.hpp"
 
@@ -18,8 +19,11 @@ std::string join(const std::vector<std::string>& words) {
 }
 
 const std::vector<std::string> kIntegrators{"leapfrog", "arkode"};
-const std::vector<std::string> kArkodeMethods{"heun_euler_2", "bogacki_shampine_3",
-                                              "zonneveld_4", "dormand_prince_5"};
+std::vector<std::string> arkode_method_names() {
+  std::vector<std::string> names;
+  for (const auto& m : arkode_methods()) names.push_back(m.name);
+  return names;
+}
 
 // The keys every scene shares. Each description is what `--dry-run` and the
 // error messages show.
@@ -50,10 +54,10 @@ Schema common_keys() {
                true),
       real_key("integrator.force_factor", 0.25, "C_force: dt <= C_force sqrt(h/|a|)", 0.0, 1.0,
                true),
-      real_key("integrator.fixed_dt", 0.0, "leapfrog only: a fixed step instead of the CFL step",
+      real_key("integrator.fixed_dt", 0.0, "a fixed step instead of the CFL step (arkode: no error control)",
                0.0),
       string_key("integrator.method", "bogacki_shampine_3", "arkode only: explicit Butcher table",
-                 kArkodeMethods),
+                 arkode_method_names()),
       positive_key("integrator.rtol", 1e-4, "arkode only: relative tolerance"),
       positive_key("integrator.atol", 1e-8,
                    "arkode only: absolute tolerance, scaled per component (see README)"),

@@ -82,6 +82,10 @@ const ProblemGenerator& find_generator(const std::string& name);
 template <int D>
 InitialState<D> generate_initial_state(const Scene& scene);
 
+// Builds the initial state for scene.dimension and discards it: runs every
+// check a generator makes. Throws ConfigError like the run would.
+void validate_initial_state(const Scene& scene);
+
 // nullopt when the generator has no exact solution.
 template <int D>
 std::optional<Comparison> compare_with_exact(const Scene& scene, const Particles<D>& particles,

@@ -108,6 +108,9 @@ int command_run(const std::string& scene_arg, const std::vector<std::string>& se
   const fs::path file = sph::find_scene_file(scene_arg);
   const sph::Scene scene = sph::load_scene(file, sets);
   if (dry_run) {
+    // The generator's own checks (e.g. a resolution that cannot give exact
+    // densities) belong to validation too: build the initial state once.
+    sph::validate_initial_state(scene);
     std::cout << "# Resolved scene '" << scene.name << "' from " << file.string() << "\n"
               << scene.config.to_toml() << "\n";
     return 0;

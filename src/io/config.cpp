@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <sstream>
 
@@ -35,11 +37,71 @@ std::string join(const std::vector<std::string>& words, const char* separator = 
   return out;
 }
 
+// The shortest text that reads back as the same double, so that a default of
+// 1e-6 prints as "1e-06" rather than "9.9999999999999995e-07".
 std::string format_number(double x) {
   std::ostringstream out;
-  out.precision(17);
-  out << x;
+  for (int digits = 1; digits <= 17; ++digits) {
+    out.str("");
+    out.precision(digits);
+    out << x;
+    if (!std::isfinite(x) || std::strtod(out.str().c_str(), nullptr) == x) break;
+  }
   return out.str();
+}
+
+// A value as TOML text; a string at the top may be left unquoted (for
+// snapshot metadata), strings inside lists are always quoted.
+std::string value_text(const toml::node& value, bool quote_strings) {
+  if (const auto* s = value.as_string()) {
+    if (!quote_strings) return s->get();
+    std::string out = "\"";
+    for (const char c : s->get()) {
+      if (c == '"' || c == '\\') {
+        out += '\\';
+        out += c;
+      } else if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {
+        char escape[8];
+        std::snprintf(escape, sizeof escape, "\\u%04x", static_cast<unsigned>(c));
+        out += escape;
+      } else {
+        out += c;
+      }
+    }
+    return out + "\"";
+  }
+  if (const auto* x = value.as_floating_point()) {
+    const double v = x->get();
+    if (std::isnan(v)) return "nan";
+    if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+    std::string text = format_number(v);
+    if (text.find_first_of(".e") == std::string::npos) text += ".0";
+    return text;
+  }
+  if (const auto* i = value.as_integer()) return std::to_string(i->get());
+  if (const auto* b = value.as_boolean()) return b->get() ? "true" : "false";
+  if (const auto* list = value.as_array()) {
+    std::string out = "[";
+    for (std::size_t k = 0; k < list->size(); ++k)
+      out += (k ? ", " : "") + value_text(*list->get(k), true);
+    return out + "]";
+  }
+  std::ostringstream out;
+  value.visit([&](auto&& v) { out << v; });
+  return out.str();
+}
+
+// What a wrong-typed value is, for messages: its text and its TOML type.
+std::string describe(const toml::node& value) {
+  const char* kind = value.is_string()           ? "a string"
+                     : value.is_integer()        ? "an integer"
+                     : value.is_floating_point() ? "a number"
+                     : value.is_boolean()        ? "a boolean"
+                     : value.is_array()          ? "a list"
+                     : value.is_table()          ? "a table"
+                                                 : "a date or time";
+  if (value.is_table()) return kind;
+  return value_text(value, true) + " (" + kind + ")";
 }
 
 std::string allowed_range(const KeySpec& spec) {
@@ -73,6 +135,19 @@ std::vector<std::string> known_paths(const Schema& schema) {
   return paths;
 }
 
+// "problem", "effects", "effects.artificial_viscosity", ...: the tables that
+// hold the schema's keys, in schema order.
+std::vector<std::string> known_tables(const Schema& schema) {
+  std::vector<std::string> tables;
+  for (const auto& spec : schema)
+    for (auto dot = spec.path.find('.'); dot != std::string::npos;
+         dot = spec.path.find('.', dot + 1)) {
+      const std::string table = spec.path.substr(0, dot);
+      if (std::find(tables.begin(), tables.end(), table) == tables.end()) tables.push_back(table);
+    }
+  return tables;
+}
+
 // Checks one value against its spec; returns an error message or "".
 std::string check_value(const toml::node& value, const KeySpec& spec) {
   auto in_range = [&](double x) {
@@ -84,36 +159,41 @@ std::string check_value(const toml::node& value, const KeySpec& spec) {
     if (spec.choices.empty() ||
         std::find(spec.choices.begin(), spec.choices.end(), s) != spec.choices.end())
       return "";
-    std::string message = "'" + s + "' is not allowed; choose one of: " + join(spec.choices);
+    std::string message = "'" + s + "', which is not allowed; choose one of: " + join(spec.choices);
     const std::string close = nearest(s, spec.choices);
     if (!close.empty()) message += " (did you mean '" + close + "'?)";
     return message;
   };
+  const std::string wrong_type = "is " + describe(value) + " but must be " + type_name(spec.type);
   switch (spec.type) {
     case ValueType::integer: {
-      if (!value.is_integer()) return "must be " + type_name(spec.type);
+      if (!value.is_integer()) return wrong_type;
       const double x = static_cast<double>(value.as_integer()->get());
       if (!in_range(x)) return "is " + format_number(x) + " but must be " + allowed_range(spec);
       return "";
     }
     case ValueType::real: {
-      if (!value.is_number()) return "must be " + type_name(spec.type);
+      if (!value.is_number()) return wrong_type;
       const double x = value.value<double>().value();
       if (!in_range(x)) return "is " + format_number(x) + " but must be " + allowed_range(spec);
       return "";
     }
     case ValueType::boolean:
-      return value.is_boolean() ? "" : "must be " + type_name(spec.type);
-    case ValueType::string:
-      if (!value.is_string()) return "must be " + type_name(spec.type);
-      return check_choice(value.as_string()->get());
+      return value.is_boolean() ? "" : wrong_type;
+    case ValueType::string: {
+      if (!value.is_string()) return wrong_type;
+      const std::string problem = check_choice(value.as_string()->get());
+      return problem.empty() ? "" : "is " + problem;
+    }
     case ValueType::real_list: {
       const toml::array* list = value.as_array();
-      if (!list) return "must be " + type_name(spec.type);
+      if (!list) return wrong_type;
       if (spec.list_length && static_cast<int>(list->size()) != *spec.list_length)
-        return "must have exactly " + std::to_string(*spec.list_length) + " entries";
+        return "is " + value_text(value, true) + " but must have exactly " +
+               std::to_string(*spec.list_length) + " entries";
       for (const auto& entry : *list) {
-        if (!entry.is_number()) return "must be " + type_name(spec.type);
+        if (!entry.is_number())
+          return "has entry " + describe(entry) + " but must be " + type_name(spec.type);
         const double x = entry.value<double>().value();
         if (!in_range(x))
           return "has entry " + format_number(x) + " but entries must be " + allowed_range(spec);
@@ -122,9 +202,10 @@ std::string check_value(const toml::node& value, const KeySpec& spec) {
     }
     case ValueType::string_list: {
       const toml::array* list = value.as_array();
-      if (!list) return "must be " + type_name(spec.type);
+      if (!list) return wrong_type;
       for (const auto& entry : *list) {
-        if (!entry.is_string()) return "must be " + type_name(spec.type);
+        if (!entry.is_string())
+          return "has entry " + describe(entry) + " but must be " + type_name(spec.type);
         std::string problem = check_choice(entry.as_string()->get());
         if (!problem.empty()) return "has entry " + problem;
       }
@@ -154,13 +235,16 @@ void walk(const toml::table& table, const std::string& prefix, const Schema& sch
     if (value.is_table() && !spec) {
       if (!is_table_prefix(schema, path)) {
         std::string message = where(key.source(), source) + ": unknown table [" + path + "]";
-        const std::string close = nearest(path, known_paths(schema));
-        if (!close.empty()) message += " (did you mean '" + close + "'?)";
+        const std::string close = nearest(path, known_tables(schema));
+        if (!close.empty()) message += " (did you mean [" + close + "]?)";
         throw ConfigError(message);
       }
       walk(*value.as_table(), path, schema, source, seen);
       continue;
     }
+    if (!spec && is_table_prefix(schema, path))
+      throw ConfigError(where(key.source(), source) + ": '" + path + "' is " + describe(value) +
+                        " but must be the table [" + path + "]");
     if (!spec) {
       std::string message = where(key.source(), source) + ": unknown key '" + path + "'";
       const std::string close = nearest(path, known_paths(schema));
@@ -276,8 +360,11 @@ void apply_override(toml::table& document, const std::string& assignment, const 
   } catch (const toml::parse_error&) {
     if (spec->type != ValueType::string)
       throw ConfigError("--set " + path + ": '" + text + "' is not " + type_name(spec->type));
-    parsed.insert("value", text);
   }
+  // A string key takes any text that is not a quoted TOML string as it stands,
+  // so `--set problem.description=2024` is the string "2024".
+  if (spec->type == ValueType::string && !(parsed.get("value") && parsed.get("value")->is_string()))
+    parsed.insert_or_assign("value", text);
   toml::node* value = parsed.get("value");
   const std::string problem = check_value(*value, *spec);
   if (!problem.empty()) throw ConfigError("--set: key '" + path + "' " + problem);
@@ -334,21 +421,36 @@ bool Config::given(const std::string& path) const {
 }
 
 std::string Config::to_toml() const {
+  // Tables in the order their first key appears in the schema, keys in schema
+  // order; a table's keys are gathered even when the schema splits them (the
+  // generator's problem.* keys come after the common ones).
+  std::vector<std::string> tables;
+  auto table_of = [](const std::string& path) {
+    const auto dot = path.rfind('.');
+    return dot == std::string::npos ? std::string{} : path.substr(0, dot);
+  };
+  for (const auto& path : order_)
+    if (std::find(tables.begin(), tables.end(), table_of(path)) == tables.end())
+      tables.push_back(table_of(path));
+  // Keys outside any table must come before the first [table] header.
+  std::stable_partition(tables.begin(), tables.end(), [](const auto& t) { return t.empty(); });
   std::ostringstream out;
-  out << resolved_;
+  bool first = true;
+  for (const auto& table : tables) {
+    if (!table.empty()) out << (first ? "" : "\n") << '[' << table << "]\n";
+    first = false;
+    for (const auto& path : order_)
+      if (table_of(path) == table)
+        out << path.substr(table.empty() ? 0 : table.size() + 1) << " = "
+            << value_text(node(path), true) << '\n';
+  }
   return out.str();
 }
 
 std::vector<std::pair<std::string, std::string>> Config::flattened() const {
   std::vector<std::pair<std::string, std::string>> out;
   for (const auto& path : order_) {
-    std::ostringstream text;
-    const toml::node& value = node(path);
-    if (value.is_string())
-      text << value.as_string()->get();
-    else
-      value.visit([&](auto&& v) { text << v; });
-    out.emplace_back(path, text.str());
+    out.emplace_back(path, value_text(node(path), false));
   }
   return out;
 }

@@ -55,6 +55,14 @@ std::optional<Comparison> compare_with_exact(const Scene& scene, const Particles
   return std::nullopt;
 }
 
+void validate_initial_state(const Scene& scene) {
+  switch (scene.dimension) {
+    case 1: generate_initial_state<1>(scene); break;
+    case 2: generate_initial_state<2>(scene); break;
+    default: generate_initial_state<3>(scene); break;
+  }
+}
+
 #define SPH_INSTANTIATE(D)                                                                 \
   template InitialState<D> generate_initial_state<D>(const Scene&);                        \
   template std::optional<Comparison> compare_with_exact<D>(const Scene&, const Particles<D>&, \

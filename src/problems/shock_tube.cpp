@@ -41,6 +41,14 @@ TubeLayout layout(const Scene& s) {
   t.interface = c.real("problem.interface");
   t.left = state_from(c.real_list("problem.left"));
   t.right = state_from(c.real_list("problem.right"));
+  for (const auto& [key, state] : {std::pair{"problem.left", t.left}, std::pair{"problem.right", t.right}}) {
+    if (!(state.density > 0.0) || state.pressure < 0.0) {
+      std::ostringstream out;
+      out << s.source << ": " << key << " = [" << state.density << ", " << state.velocity << ", "
+          << state.pressure << "] needs density > 0 and pressure >= 0";
+      throw ConfigError(out.str());
+    }
+  }
   if (!(t.interface > 0.0 && t.interface < t.length))
     throw ConfigError(s.source + ": problem.interface = " + std::to_string(t.interface) +
                       " must lie inside the tube (0, problem.length = " +
@@ -70,6 +78,21 @@ TubeLayout layout(const Scene& s) {
     if (D > 1) out << " (or change problem.transverse_layers)";
     throw ConfigError(out.str());
   }
+  if (D > 1) {
+    // Minimum image: the support of the thinnest state's h must fit in half
+    // the periodic width of the tube.
+    const double support = Kernel::from_name(s.kernel_name, D).support();
+    const double h_thin = s.eta * std::pow(std::pow(dx, D) * ratio, 1.0 / D);
+    const double width = layers * dx;
+    if (support * h_thin > 0.5 * width) {
+      std::ostringstream out;
+      out << s.source << ": the tube is too narrow for the kernel: problem.transverse_layers = "
+          << layers << " gives a width of " << width << " but the low-density state's support "
+          << support * h_thin << " needs at least twice that; use problem.transverse_layers >= "
+          << static_cast<int>(std::ceil(2.0 * support * h_thin / dx));
+      throw ConfigError(out.str());
+    }
+  }
   t.dx_left = dx;
   t.layers_left = left_denser ? layers : layers_thin;
   t.layers_right = left_denser ? layers_thin : layers;
@@ -89,7 +112,7 @@ struct ShockTube {
         real_list_key("problem.right", "[0.125, 0.0, 0.1]", "right state (density, velocity, pressure)", 3),
         positive_key("problem.length", 1.0, "tube length L; the box is the double tube [0, 2L)"),
         positive_key("problem.interface", 0.5, "position of the discontinuity in (0, L)"),
-        integer_key("problem.transverse_layers", 12,
+        integer_key("problem.transverse_layers", 16,
                     "2D/3D: lattice layers of the denser state across the tube (periodic)", 1, 1000),
     };
   }
@@ -97,9 +120,6 @@ struct ShockTube {
   template <int D>
   static InitialState<D> generate(const Scene& s) {
     const TubeLayout t = layout<D>(s);
-    for (const auto* state : {&t.left, &t.right})
-      if (!(state->density > 0.0) || state->pressure < 0.0)
-        throw ConfigError(s.source + ": problem.left/right need density > 0 and pressure >= 0");
     const EquationOfState eos =
         EquationOfState::from_name(s.eos, s.gamma, s.isothermal_sound_speed);
     InitialState<D> out;

@@ -1,0 +1,586 @@
+// The `sph` command line, run as a user would: the real binary (SPH_BINARY),
+// a fresh temporary folder per test, stdout, stderr and the exit status.
+// Runs are tiny (resolution 80, t = 0.01: 90 particles, a few steps).
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <regex>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "sph/kernel.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const std::string kBinary = SPH_BINARY;
+const std::string kTinyRun = "--set time.end=0.01 --set problem.resolution=80";
+
+::testing::AssertionResult contains(const std::string& text, const std::string& part) {
+  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "'" << part << "' is not in: " << text;
+}
+
+std::string read_file(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+void write_file(const fs::path& path, const std::string& text) {
+  std::ofstream(path, std::ios::binary) << text;
+}
+
+// Built by appending: GCC 12 gives a false -Wrestrict for "'" + s + "'".
+std::string quote(const fs::path& path) {
+  std::string quoted(1, '\'');
+  quoted += path.string();
+  quoted += '\'';
+  return quoted;
+}
+
+// A folder per test (and per process, so that ctest -j can run them side by side).
+class TempDir {
+ public:
+  explicit TempDir(const std::string& tag) {
+    path_ = fs::temp_directory_path() / ("sph_test_cli_" + std::to_string(::getpid()) + "_" + tag);
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string current_test_tag() {
+  const auto* test = ::testing::UnitTest::GetInstance()->current_test_info();
+  return std::string(test->test_suite_name()) + "_" + test->name();
+}
+
+struct Result {
+  int status = -1;
+  std::string out, err;
+};
+
+// Runs `sph ARGS` with its output captured in `scratch`.
+Result sph(const std::string& args, const fs::path& scratch) {
+  const fs::path out = scratch / "stdout.txt", err = scratch / "stderr.txt";
+  const std::string command =
+      quote(kBinary) + " " + args + " >" + quote(out) + " 2>" + quote(err) + " </dev/null";
+  const int raw = std::system(command.c_str());
+  Result r;
+  r.status = WIFEXITED(raw) ? WEXITSTATUS(raw) : -1;
+  r.out = read_file(out);
+  r.err = read_file(err);
+  fs::remove(out);
+  fs::remove(err);
+  return r;
+}
+
+// Every file under `dir` with its bytes.
+std::map<std::string, std::string> folder_contents(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    if (entry.is_regular_file())
+      files[fs::relative(entry.path(), dir).string()] = read_file(entry.path());
+  return files;
+}
+
+// A strict JSON syntax check (RFC 8259), enough to know a tool can parse it.
+class JsonChecker {
+ public:
+  explicit JsonChecker(const std::string& text) : s_(text) {}
+  bool valid() {
+    skip_space();
+    if (!value()) return false;
+    skip_space();
+    return i_ == s_.size();
+  }
+
+ private:
+  bool value() {
+    skip_space();
+    if (i_ >= s_.size()) return false;
+    const char c = s_[i_];
+    if (c == '{') return sequence('}', true);
+    if (c == '[') return sequence(']', false);
+    if (c == '"') return string();
+    if (literal("true") || literal("false") || literal("null")) return true;
+    return number();
+  }
+  bool sequence(char close, bool object) {
+    ++i_;
+    skip_space();
+    if (peek(close)) return ++i_, true;
+    while (true) {
+      skip_space();
+      if (object) {
+        if (!string()) return false;
+        skip_space();
+        if (!peek(':')) return false;
+        ++i_;
+      }
+      if (!value()) return false;
+      skip_space();
+      if (peek(close)) return ++i_, true;
+      if (!peek(',')) return false;
+      ++i_;
+    }
+  }
+  bool string() {
+    if (!peek('"')) return false;
+    for (++i_; i_ < s_.size(); ++i_) {
+      const char c = s_[i_];
+      if (c == '"') return ++i_, true;
+      if (static_cast<unsigned char>(c) < 0x20) return false;
+      if (c == '\\') {
+        if (++i_ >= s_.size()) return false;
+        if (s_[i_] == 'u') {
+          for (int k = 0; k < 4; ++k)
+            if (++i_ >= s_.size() || !std::isxdigit(static_cast<unsigned char>(s_[i_])))
+              return false;
+        } else if (std::string("\"\\/bfnrt").find(s_[i_]) == std::string::npos) {
+          return false;
+        }
+      }
+    }
+    return false;
+  }
+  bool number() {
+    static const std::regex pattern(R"(-?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][+-]?[0-9]+)?)");
+    std::smatch m;
+    const std::string rest = s_.substr(i_, 64);
+    if (!std::regex_search(rest, m, pattern, std::regex_constants::match_continuous)) return false;
+    i_ += static_cast<std::size_t>(m.length(0));
+    return m.length(0) > 0;
+  }
+  bool literal(const char* word) {
+    const std::string w(word);
+    if (s_.compare(i_, w.size(), w) != 0) return false;
+    i_ += w.size();
+    return true;
+  }
+  bool peek(char c) const { return i_ < s_.size() && s_[i_] == c; }
+  void skip_space() {
+    while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
+  }
+  const std::string& s_;
+  std::size_t i_ = 0;
+};
+
+bool is_json(const std::string& text) {
+  return JsonChecker(text).valid();
+}
+
+TEST(Json, CheckerAcceptsJsonAndRejectsTheRest) {
+  EXPECT_TRUE(is_json(R"({"a": [1, -2.5e-3, true, null, "x\"y"], "b": {}})"));
+  EXPECT_FALSE(is_json(R"({"a": 1,})"));
+  EXPECT_FALSE(is_json(R"({"a": nan})"));
+  EXPECT_FALSE(is_json(R"([1, 2)"));
+  EXPECT_FALSE(is_json(R"({'a': 1})"));
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  TempDir temp{current_test_tag()};
+  const fs::path& dir() const { return temp.path(); }
+  Result run(const std::string& args) { return sph(args, dir()); }
+};
+
+TEST_F(Cli, HelpAndVersionExitZero) {
+  const Result help = run("--help");
+  EXPECT_EQ(help.status, 0) << help.err;
+  EXPECT_TRUE(contains(help.out, "run"));
+  EXPECT_TRUE(contains(help.out, "compare"));
+  const Result version = run("--version");
+  EXPECT_EQ(version.status, 0) << version.err;
+  EXPECT_TRUE(contains(version.out, std::string("sph ") + SPH_VERSION));
+  EXPECT_EQ(run("run --help").status, 0);
+}
+
+TEST_F(Cli, BadArgumentsExitTwo) {
+  EXPECT_EQ(run("").status, 2);  // a subcommand is required
+  EXPECT_EQ(run("frobnicate").status, 2);
+  EXPECT_EQ(run("run sod --no-such-flag").status, 2);
+  EXPECT_EQ(run("kernels --format xml").status, 2);
+}
+
+TEST_F(Cli, KernelsPrintsEveryKernelAndDimension) {
+  const Result r = run("kernels");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto names = sph::Kernel::names();
+  int rows = 0;
+  std::istringstream lines(r.out);
+  for (std::string line; std::getline(lines, line);) {
+    for (const auto& name : names) {
+      const std::regex row("^" + name +
+                           R"(\s+([123])\s+[0-9.]+\s+[0-9.]+\s+[0-9.]+\s+[0-9.]+\s*$)");
+      if (std::regex_match(line, row)) ++rows;
+    }
+  }
+  EXPECT_EQ(names.size(), 6u);
+  EXPECT_EQ(rows, 18) << r.out;
+}
+
+TEST_F(Cli, KernelsAsJsonIsValidJsonWithEighteenEntries) {
+  const Result r = run("kernels --format json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(is_json(r.out)) << r.out;
+  const std::regex object(R"(\{[^{}]*\})");
+  int objects = 0;
+  for (auto it = std::sregex_iterator(r.out.begin(), r.out.end(), object);
+       it != std::sregex_iterator(); ++it) {
+    const std::string o = it->str();
+    for (const char* key : {"\"name\":", "\"dimension\":", "\"support\":", "\"normalisation\":"})
+      EXPECT_TRUE(contains(o, key));
+    ++objects;
+  }
+  EXPECT_EQ(objects, 18);
+  EXPECT_TRUE(contains(r.out, R"({"name": "wendland_c6", "dimension": 3,)"));
+}
+
+TEST_F(Cli, ListShowsSod) {
+  const Result r = run("list");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(\n\s+sod\s+Sod shock tube)"))) << r.out;
+  EXPECT_FALSE(contains(r.out, "(invalid"));
+}
+
+TEST_F(Cli, DryRunPrintsTheResolvedSceneAndWritesNothing) {
+  const fs::path out = dir() / "out";
+  const Result r = run("run sod --dry-run --set kernel.name=quintic_spline --out " + quote(out));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "[density]\ntolerance = 1e-06\nmax_iterations = 50\n"));
+  EXPECT_TRUE(contains(r.out, "[kernel]\nname = \"quintic_spline\"\neta = 1.2\n"));
+  EXPECT_TRUE(contains(r.out, "[integrator]\nname = \"leapfrog\""));
+  EXPECT_TRUE(contains(r.out, "dt_floor = 1e-12"));
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(Cli, SetOverridesAreTypeChecked) {
+  const Result bad = run("run sod --dry-run --set kernel.eta=abc");
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_TRUE(contains(bad.err, "kernel.eta"));
+  EXPECT_TRUE(contains(bad.err, "'abc'"));
+  EXPECT_TRUE(bad.out.empty()) << bad.out;
+
+  const Result time = run("run sod --dry-run --set time.end=0.1");
+  EXPECT_EQ(time.status, 0) << time.err;
+  EXPECT_TRUE(contains(time.out, "[time]\nend = 0.1\n"));
+
+  const Result unknown = run("run sod --dry-run --set kernel.etaa=1");
+  EXPECT_EQ(unknown.status, 2);
+  EXPECT_TRUE(contains(unknown.err, "did you mean 'kernel.eta'"));
+}
+
+TEST_F(Cli, SetCanEnableAnEffect) {
+  const fs::path scene = dir() / "plain.toml";
+  write_file(scene, "[problem]\ngenerator = \"shock_tube\"\nresolution = 80\n");
+  const Result r =
+      run("run " + quote(scene) + " --dry-run --set 'effects.enabled=[\"artificial_viscosity\"]'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "enabled = [\"artificial_viscosity\"]"));
+  EXPECT_TRUE(contains(r.out, "[effects.artificial_viscosity]\nalpha = 1.0\n"));
+}
+
+// A bad scene (or bad override) exits 2 with the error on stderr, before
+// anything is written: an existing folder stays byte-identical, a missing one
+// is not created.
+struct BadScene {
+  const char* name;
+  const char* toml;       // scene text ("" = problems/sod)
+  const char* arguments;  // extra arguments
+  std::vector<const char*> message;
+};
+
+class CliBadScene : public ::testing::TestWithParam<BadScene> {
+ protected:
+  TempDir temp{"bad_" + std::string(GetParam().name)};
+  std::string scene_argument() {
+    if (std::string(GetParam().toml).empty()) return "sod";
+    const fs::path scene = temp.path() / "bad.toml";
+    write_file(scene, GetParam().toml);
+    return quote(scene);
+  }
+  void expect_error(const Result& r) {
+    EXPECT_EQ(r.status, 2) << r.out << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+    EXPECT_TRUE(contains(r.err, "error: "));
+    for (const char* part : GetParam().message) EXPECT_TRUE(contains(r.err, part));
+  }
+};
+
+TEST_P(CliBadScene, LeavesAnExistingOutputFolderUntouched) {
+  const fs::path out = temp.path() / "existing";
+  fs::create_directories(out / "sub");
+  write_file(out / "snapshot_0000.h5", "an earlier run's snapshot");
+  write_file(out / "statistics.csv", "time,step\n0,0\n");
+  write_file(out / "notes.txt", "mine");
+  write_file(out / "sub" / "summary.json", "{}");
+  const auto before = folder_contents(out);
+  const Result r = sph("run " + scene_argument() + " " + GetParam().arguments + " --out " +
+                           quote(out) + " --overwrite --quiet",
+                       temp.path());
+  expect_error(r);
+  EXPECT_EQ(folder_contents(out), before);
+}
+
+TEST_P(CliBadScene, CreatesNoOutputFolder) {
+  const fs::path out = temp.path() / "absent";
+  const Result r = sph(
+      "run " + scene_argument() + " " + GetParam().arguments + " --out " + quote(out) + " --quiet",
+      temp.path());
+  expect_error(r);
+  EXPECT_FALSE(fs::exists(out));
+}
+
+const char* const kMisspeltKey =
+    "[problem]\ngenerator = \"shock_tube\"\nresolution = 80\n\n[kernel]\nname = "
+    "\"cubic_spline\"\netaa = 1.2\n";
+
+INSTANTIATE_TEST_SUITE_P(
+    Scenes, CliBadScene,
+    ::testing::Values(
+        BadScene{"unknown_key",
+                 kMisspeltKey,
+                 "",
+                 {"bad.toml:7", "'kernel.etaa'", "did you mean 'kernel.eta'"}},
+        BadScene{"unknown_table",
+                 "[problem]\ngenerator = \"shock_tube\"\n[kernal]\nname = \"cubic_spline\"\n",
+                 "",
+                 {"bad.toml:3", "[kernal]", "did you mean [kernel]"}},
+        BadScene{"syntax",
+                 "[problem]\ngenerator = \"shock_tube\"\nresolution = = 3\n",
+                 "",
+                 {"bad.toml:3:", "TOML syntax error"}},
+        BadScene{"wrong_type",
+                 "[problem]\ngenerator = \"shock_tube\"\n[eos]\ngamma = \"air\"\n",
+                 "",
+                 {"bad.toml:4", "'eos.gamma'", "\"air\"", "a number"}},
+        BadScene{"gamma",
+                 "[problem]\ngenerator = \"shock_tube\"\n[eos]\ngamma = 1.0\n",
+                 "",
+                 {"bad.toml:4", "'eos.gamma' is 1 but must be greater than 1"}},
+        BadScene{"negative_density",
+                 "[problem]\ngenerator = \"sound_wave\"\ndensity = -2.0\n",
+                 "",
+                 {"bad.toml:3", "'problem.density' is -2 but must be greater than 0"}},
+        BadScene{"unknown_kernel",
+                 "",
+                 "--set kernel.name=gaussian",
+                 {"'kernel.name' is 'gaussian'", "cubic_spline", "wendland_c6"}},
+        BadScene{"eta", "", "--set kernel.eta=0", {"'kernel.eta' is 0 but must be greater than 0"}},
+        BadScene{"unknown_effect",
+                 "",
+                 "--set 'effects.enabled=[\"magic\"]'",
+                 {"'magic'", "artificial_viscosity, artificial_conductivity, external_gravity"}},
+        BadScene{
+            "effect_not_enabled",
+            "[problem]\ngenerator = \"shock_tube\"\n[effects.artificial_viscosity]\nalpha = 1.0\n",
+            "",
+            {"bad.toml:3", "[effects.artificial_viscosity]", "not in effects.enabled",
+             "known effects: artificial_viscosity"}},
+        BadScene{"output_times",
+                 "",
+                 "--set 'output.times=[0.1, 0.05]'",
+                 {"output.times must be increasing", "entry 1 is 0.05"}},
+        BadScene{"resolution",
+                 "",
+                 "--set problem.resolution=100 --set time.end=0.01",
+                 {"problem.resolution = 100", "whole"}},
+        BadScene{"unknown_override", "", "--set no.such=1", {"unknown key 'no.such'"}}),
+    [](const ::testing::TestParamInfo<BadScene>& info) { return std::string(info.param.name); });
+
+TEST_F(Cli, UnknownSceneNameSuggestsTheNearest) {
+  const Result r = run("run sodd --quiet --out " + quote(dir() / "out"));
+  EXPECT_EQ(r.status, 2);
+  EXPECT_TRUE(contains(r.err, "did you mean 'sod'"));
+  EXPECT_FALSE(fs::exists(dir() / "out"));
+}
+
+TEST_F(Cli, ExistingNonEmptyFolderNeedsOverwrite) {
+  const fs::path out = dir() / "existing";
+  fs::create_directories(out);
+  write_file(out / "snapshot_0000.h5", "an earlier run's snapshot");
+  write_file(out / "notes.txt", "mine");
+  const auto before = folder_contents(out);
+  const Result r = run("run sod " + kTinyRun + " --quiet --out " + quote(out));
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_TRUE(contains(r.err, out.string()));
+  EXPECT_TRUE(contains(r.err, "--overwrite"));
+  EXPECT_EQ(folder_contents(out), before);
+}
+
+TEST_F(Cli, OverwriteReplacesOnlyOwnOutputs) {
+  const fs::path out = dir() / "existing";
+  fs::create_directories(out);
+  write_file(out / "snapshot_0007.h5", "stale");
+  write_file(out / "notes.txt", "mine");
+  const Result r = run("run sod " + kTinyRun + " --quiet --overwrite --out " + quote(out));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_FALSE(fs::exists(out / "snapshot_0007.h5"));
+  EXPECT_EQ(read_file(out / "notes.txt"), "mine");
+  EXPECT_TRUE(fs::exists(out / "snapshot_0001.h5"));
+}
+
+TEST_F(Cli, EmptyExistingFolderIsUsed) {
+  const fs::path out = dir() / "empty";
+  fs::create_directories(out);
+  const Result r = run("run sod " + kTinyRun + " --quiet --out " + quote(out));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(fs::exists(out / "snapshot_0001.h5"));
+}
+
+// One tiny Sod run shared by the tests of its outputs and of `sph compare`.
+class CliRun : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    temp_ = new TempDir("run");
+    result_ =
+        new Result(sph("run sod " + kTinyRun + " --quiet --out " + quote(out()), temp_->path()));
+  }
+  static void TearDownTestSuite() {
+    delete result_;
+    delete temp_;
+  }
+  static fs::path out() { return temp_->path() / "sod"; }
+  static const Result& result() { return *result_; }
+  Result run(const std::string& args) { return sph(args, temp_->path()); }
+
+ private:
+  static inline TempDir* temp_ = nullptr;
+  static inline Result* result_ = nullptr;
+};
+
+TEST_F(CliRun, SucceedsAndPrintsTheErrors) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  EXPECT_TRUE(contains(result().out, "Scene 'sod': 90 particles, 1D"));
+  EXPECT_TRUE(std::regex_search(result().out, std::regex(R"(L1_density\s+[0-9.e-]+)")))
+      << result().out;
+  EXPECT_TRUE(contains(result().out, "L1_pressure"));
+  EXPECT_TRUE(result().err.empty()) << result().err;
+}
+
+TEST_F(CliRun, WritesSnapshotsStatisticsSummaryAndScene) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  for (const char* name :
+       {"snapshot_0000.h5", "snapshot_0001.h5", "statistics.csv", "summary.json", "scene.toml"})
+    EXPECT_TRUE(fs::is_regular_file(out() / name)) << name;
+  EXPECT_FALSE(fs::exists(out() / "snapshot_0002.h5"));
+  EXPECT_FALSE(fs::exists(out() / "failure.h5"));
+  EXPECT_EQ(read_file(out() / "snapshot_0001.h5").substr(0, 8), "\x89HDF\r\n\x1a\n");
+}
+
+TEST_F(CliRun, StatisticsHaveTheDocumentedColumns) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  std::istringstream csv(read_file(out() / "statistics.csv"));
+  std::string header, row;
+  std::getline(csv, header);
+  EXPECT_EQ(header,
+            "time,step,dt,mass,momentum_x,momentum_y,momentum_z,kinetic_energy,thermal_energy,"
+            "total_energy,wall_seconds");
+  int rows = 0;
+  while (std::getline(csv, row)) {
+    EXPECT_EQ(std::count(row.begin(), row.end(), ','), 10) << row;
+    ++rows;
+  }
+  EXPECT_GE(rows, 2);  // the start and at least one step
+}
+
+TEST_F(CliRun, SummaryIsJsonWithTheErrors) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  const std::string summary = read_file(out() / "summary.json");
+  EXPECT_TRUE(is_json(summary)) << summary;
+  EXPECT_TRUE(contains(summary, "\"scene\": \"sod\""));
+  EXPECT_TRUE(contains(summary, "\"particles\": 90"));
+  EXPECT_TRUE(contains(summary, "\"L1_density\": "));
+}
+
+TEST_F(CliRun, SceneFileIsTheResolvedScene) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  const std::string scene = read_file(out() / "scene.toml");
+  EXPECT_TRUE(contains(scene, "[time]\nend = 0.01\n"));
+  EXPECT_TRUE(contains(scene, "resolution = 80\n"));
+  EXPECT_TRUE(contains(scene, "tolerance = 1e-06\n"));
+  // It runs as a scene of its own.
+  const Result again = run("run " + quote(out() / "scene.toml") + " --dry-run");
+  EXPECT_EQ(again.status, 0) << again.err;
+}
+
+TEST_F(CliRun, CompareAsJson) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  const fs::path snapshot = out() / "snapshot_0001.h5";
+  const Result r = run("compare " + quote(snapshot) + " --format json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(is_json(r.out)) << r.out;
+  EXPECT_TRUE(contains(r.out, "\"scene\": \"sod\""));
+  EXPECT_TRUE(contains(r.out, "\"time\": 0.01"));
+  EXPECT_TRUE(contains(r.out, "\"exact_solution\": true"));
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"("errors": \{[^}]*"L1_density": [0-9.e-]+)")))
+      << r.out;
+}
+
+TEST_F(CliRun, CompareAsTableMatchesTheRun) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  const Result r = run("compare " + quote(out() / "snapshot_0001.h5"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::smatch in_run, in_compare;
+  const std::regex l1(R"(L1_density\s+([0-9.e-]+))");
+  ASSERT_TRUE(std::regex_search(result().out, in_run, l1));
+  ASSERT_TRUE(std::regex_search(r.out, in_compare, l1)) << r.out;
+  EXPECT_EQ(in_run[1], in_compare[1]);
+}
+
+TEST_F(CliRun, CompareWritesTheExactProfile) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  const fs::path csv = out().parent_path() / "profile.csv";
+  const Result r =
+      run("compare " + quote(out() / "snapshot_0001.h5") + " --samples 50 --profile " + quote(csv));
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::istringstream lines(read_file(csv));
+  std::string header, row;
+  std::getline(lines, header);
+  EXPECT_EQ(header, "x,density,velocity,pressure,internal_energy");
+  int rows = 0;
+  while (std::getline(lines, row)) {
+    EXPECT_EQ(std::count(row.begin(), row.end(), ','), 4) << row;
+    ++rows;
+  }
+  EXPECT_EQ(rows, 50);
+}
+
+TEST_F(Cli, CompareRejectsAFileThatIsNotHdf5) {
+  const fs::path file = dir() / "not_a_snapshot.h5";
+  write_file(file, "[problem]\ngenerator = \"shock_tube\"\n");
+  const Result r = run("compare " + quote(file) + " --format json");
+  EXPECT_NE(r.status, 0);
+  EXPECT_TRUE(contains(r.err, file.string()));
+  EXPECT_TRUE(contains(r.err, "not an HDF5 file"));
+}
+
+TEST_F(Cli, CompareRejectsAMissingFile) {
+  const fs::path file = dir() / "missing.h5";
+  const Result r = run("compare " + quote(file));
+  EXPECT_NE(r.status, 0);
+  EXPECT_TRUE(contains(r.err, file.string()));
+  EXPECT_TRUE(contains(r.err, "does not exist"));
+}
+
+}  // namespace

@@ -1,0 +1,346 @@
+// Scenes are strict (issues 2 and 4): the scene schema, effects that must be
+// enabled to take parameters, --set overrides, the output schedule, and the
+// shock tube's equal-mass resolution rule. Scenes are TOML text typed here;
+// the one file read is problems/sod.toml.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <string>
+#include <vector>
+
+#include "sph/problems.hpp"
+#include "sph/scene.hpp"
+
+namespace {
+
+using sph::ConfigError;
+using sph::Scene;
+
+::testing::AssertionResult contains(const std::string& text, const std::string& part) {
+  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << "'" << part << "' is not in: " << text;
+}
+
+template <class F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const ConfigError& e) {
+    return e.what();
+  }
+  ADD_FAILURE() << "expected a ConfigError";
+  return "";
+}
+
+Scene load(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  return sph::load_scene_text(text, "test", "test.toml", overrides);
+}
+
+std::string load_error(const std::string& text, const std::vector<std::string>& overrides = {}) {
+  return error_of([&] { load(text, overrides); });
+}
+
+// A small 1D Sod tube with no effects: 90 particles at resolution 80.
+const std::string kTube =
+    "[problem]\n"
+    "generator = \"shock_tube\"\n"
+    "resolution = 80\n"
+    "\n"
+    "[time]\n"
+    "end = 0.2\n";
+
+const std::string kKnownEffects =
+    "known effects: artificial_viscosity, artificial_conductivity, external_gravity";
+
+sph::Scene load_sod(const std::vector<std::string>& overrides = {}) {
+  return sph::load_scene(sph::problems_directory() / "sod.toml", overrides);
+}
+
+TEST(Scene, SodLoadsWithItsValuesAndDefaults) {
+  const Scene s = load_sod();
+  EXPECT_EQ(s.name, "sod");
+  EXPECT_EQ(s.generator, "shock_tube");
+  EXPECT_EQ(s.dimension, 1);
+  EXPECT_DOUBLE_EQ(s.resolution, 400.0);
+  EXPECT_DOUBLE_EQ(s.gamma, 1.4);
+  EXPECT_DOUBLE_EQ(s.t_end, 0.2);
+  EXPECT_EQ(s.kernel_name, "cubic_spline");
+  EXPECT_DOUBLE_EQ(s.h_tolerance, 1e-6);  // a default: sod.toml has no [density]
+  EXPECT_EQ(s.h_max_iterations, 50);
+  EXPECT_TRUE(s.effects.viscosity);
+  EXPECT_TRUE(s.effects.conductivity);
+  EXPECT_FALSE(s.effects.gravity);
+  EXPECT_DOUBLE_EQ(s.effects.viscosity_settings.beta, 2.0);
+  ASSERT_EQ(s.output_times.size(), 4u);
+  EXPECT_DOUBLE_EQ(s.output_times.front(), 0.05);
+  EXPECT_DOUBLE_EQ(s.output_times.back(), 0.2);
+}
+
+TEST(Scene, FindsScenesByNameAndSuggestsCloseNames) {
+  EXPECT_EQ(sph::find_scene_file("sod").filename(), "sod.toml");
+  const std::string message = error_of([] { sph::find_scene_file("sodd"); });
+  EXPECT_TRUE(contains(message, "no scene 'sodd'"));
+  EXPECT_TRUE(contains(message, "did you mean 'sod'"));
+}
+
+TEST(Scene, UnknownKeyNamesItsLineAndTheNearestKey) {
+  const std::string message = load_error(
+      "[problem]\ngenerator = \"shock_tube\"\nresolution = 80\n\n[kernel]\nname = "
+      "\"cubic_spline\"\netaa = 1.2\n");
+  EXPECT_TRUE(contains(message, "test.toml:7"));
+  EXPECT_TRUE(contains(message, "kernel.etaa"));
+  EXPECT_TRUE(contains(message, "did you mean 'kernel.eta'"));
+}
+
+TEST(Scene, UnknownTableNamesItsLineAndTheNearestTable) {
+  const std::string message = load_error(kTube + "\n[integrater]\nname = \"leapfrog\"\n");
+  EXPECT_TRUE(contains(message, "test.toml:8"));
+  EXPECT_TRUE(contains(message, "unknown table [integrater]"));
+  EXPECT_TRUE(contains(message, "did you mean [integrator]"));
+}
+
+TEST(Scene, GeneratorKeysBelongToTheirGenerator) {
+  // problem.left is a shock-tube key, not a sound-wave key.
+  const std::string message =
+      load_error("[problem]\ngenerator = \"sound_wave\"\nleft = [1.0, 0.0, 1.0]\n");
+  EXPECT_TRUE(contains(message, "test.toml:3"));
+  EXPECT_TRUE(contains(message, "unknown key 'problem.left'"));
+}
+
+TEST(Scene, UnknownGeneratorListsTheKnownOnes) {
+  const std::string message = load_error("[problem]\ngenerator = \"shock_tub\"\n");
+  EXPECT_TRUE(contains(message, "test.toml:2"));
+  EXPECT_TRUE(contains(message, "'shock_tub'"));
+  EXPECT_TRUE(contains(message, "shock_tube, sound_wave, uniform_box"));
+  EXPECT_TRUE(contains(message, "did you mean 'shock_tube'"));
+}
+
+TEST(Scene, UnknownKernelNameListsTheKernels) {
+  const std::string message = load_error(kTube + "[kernel]\nname = \"gaussian\"\n");
+  EXPECT_TRUE(contains(message, "test.toml:8"));
+  EXPECT_TRUE(contains(message, "'kernel.name' is 'gaussian'"));
+  EXPECT_TRUE(contains(message, "cubic_spline"));
+  EXPECT_TRUE(contains(message, "wendland_c6"));
+}
+
+TEST(Scene, OutOfRangeValuesNameKeyValueAndWhatIsAllowed) {
+  const std::string density = load_error("[problem]\ngenerator = \"sound_wave\"\ndensity = -1.0\n");
+  EXPECT_TRUE(contains(density, "test.toml:3"));
+  EXPECT_TRUE(contains(density, "'problem.density' is -1 but must be greater than 0"));
+
+  const std::string gamma = load_error(kTube + "[eos]\ngamma = 1.0\n");
+  EXPECT_TRUE(contains(gamma, "test.toml:8"));
+  EXPECT_TRUE(contains(gamma, "'eos.gamma' is 1 but must be greater than 1"));
+
+  const std::string eta = load_error(kTube + "[kernel]\neta = -0.5\n");
+  EXPECT_TRUE(contains(eta, "'kernel.eta' is -0.5 but must be greater than 0"));
+
+  const std::string cfl = load_error(kTube + "[integrator]\ncfl = 1.5\n");
+  EXPECT_TRUE(contains(cfl, "'integrator.cfl' is 1.5 but must be greater than 0 and at most 1"));
+}
+
+TEST(Scene, WrongTypeNamesKeyValueAndType) {
+  const std::string message = load_error(kTube + "[kernel]\neta = \"large\"\n");
+  EXPECT_TRUE(contains(message, "test.toml:8"));
+  EXPECT_TRUE(contains(message, "'kernel.eta' is \"large\" (a string) but must be a number"));
+}
+
+TEST(Scene, SyntaxErrorGivesFileLineAndColumn) {
+  const std::string message = load_error(kTube + "[kernel]\neta = 1.2.3\n");
+  EXPECT_TRUE(contains(message, "test.toml:8:"));
+  EXPECT_TRUE(contains(message, "TOML syntax error"));
+}
+
+TEST(Scene, MissingGeneratorIsNamed) {
+  EXPECT_TRUE(contains(load_error("[time]\nend = 0.1\n"), "'problem.generator' is missing"));
+}
+
+TEST(SceneEffects, NoEffectsByDefaultAndNoEffectParameters) {
+  const Scene s = load(kTube);
+  EXPECT_TRUE(s.effects.enabled.empty());
+  EXPECT_FALSE(s.effects.viscosity);
+  EXPECT_FALSE(contains(s.config.to_toml(), "artificial_viscosity"));
+}
+
+TEST(SceneEffects, EnabledEffectGetsItsDefaults) {
+  const Scene s = load(kTube + "[effects]\nenabled = [\"artificial_viscosity\"]\n");
+  EXPECT_TRUE(s.effects.viscosity);
+  EXPECT_DOUBLE_EQ(s.effects.viscosity_settings.alpha, 1.0);
+  EXPECT_DOUBLE_EQ(s.effects.viscosity_settings.beta, 2.0);
+  EXPECT_TRUE(contains(s.config.to_toml(), "[effects.artificial_viscosity]\nalpha = 1.0\n"));
+}
+
+TEST(SceneEffects, UnknownEffectInEnabledListsTheKnownEffects) {
+  const std::string message = load_error(kTube + "[effects]\nenabled = [\"viscosity\"]\n");
+  EXPECT_TRUE(contains(message, "test.toml:8"));
+  EXPECT_TRUE(contains(message, "'effects.enabled' has entry 'viscosity'"));
+  EXPECT_TRUE(contains(message, "artificial_viscosity, artificial_conductivity, external_gravity"));
+}
+
+TEST(SceneEffects, TableOfAnUnknownEffectNamesItAndListsTheKnownEffects) {
+  const std::string message =
+      load_error(kTube + "[effects]\nenabled = []\n\n[effects.viscosity]\nalpha = 1.0\n");
+  EXPECT_TRUE(contains(message, "test.toml:10"));
+  EXPECT_TRUE(contains(message, "[effects.viscosity]"));
+  EXPECT_TRUE(contains(message, "unknown effect"));
+  EXPECT_TRUE(contains(message, kKnownEffects));
+}
+
+TEST(SceneEffects, TableOfAnEffectNotEnabledNamesBoth) {
+  const std::string message = load_error(kTube +
+                                         "[effects]\nenabled = [\"artificial_viscosity\"]\n\n"
+                                         "[effects.artificial_conductivity]\nalpha_u = 1.0\n");
+  EXPECT_TRUE(contains(message, "test.toml:10"));
+  EXPECT_TRUE(contains(message, "[effects.artificial_conductivity]"));
+  EXPECT_TRUE(contains(message, "effects.enabled = [artificial_viscosity]"));
+  EXPECT_TRUE(contains(message, kKnownEffects));
+  // Also when nothing is enabled at all (no [effects] enabled key).
+  const std::string none = load_error(kTube + "[effects.external_gravity]\n");
+  EXPECT_TRUE(contains(none, "'external_gravity', which is not in effects.enabled = []"));
+}
+
+TEST(SceneEffects, ParametersOfAnEnabledEffectAreChecked) {
+  const std::string typo =
+      load_error(kTube +
+                 "[effects]\nenabled = [\"artificial_viscosity\"]\n[effects.artificial_viscosity]\n"
+                 "alpah = 0.5\n");
+  EXPECT_TRUE(contains(typo, "test.toml:10"));
+  EXPECT_TRUE(contains(typo, "did you mean 'effects.artificial_viscosity.alpha'"));
+
+  const std::string range =
+      load_error(kTube +
+                 "[effects]\nenabled = [\"external_gravity\"]\n[effects.external_gravity]\n"
+                 "acceleration = [0.0, -1.0]\n");
+  EXPECT_TRUE(contains(range, "'effects.external_gravity.acceleration'"));
+  EXPECT_TRUE(contains(range, "exactly 3 entries"));
+}
+
+TEST(SceneEffects, ViscositySwitchNeedsAlphaMinBelowAlphaMax) {
+  const std::string message =
+      load_error(kTube +
+                 "[effects]\nenabled = [\"artificial_viscosity\"]\n[effects.artificial_viscosity]\n"
+                 "switch = \"morris_monaghan\"\nalpha_min = 2.0\nalpha_max = 1.0\n");
+  EXPECT_TRUE(contains(message, "alpha_min"));
+  EXPECT_TRUE(contains(message, "alpha_max"));
+}
+
+TEST(SceneOverrides, TypeCheckedAndNamingTheKey) {
+  const std::string message = load_error(kTube, {"kernel.eta=abc"});
+  EXPECT_TRUE(contains(message, "kernel.eta"));
+  EXPECT_TRUE(contains(message, "'abc'"));
+  EXPECT_TRUE(contains(load_error(kTube, {"eos.gamma=0.9"}), "'eos.gamma' is 0.9"));
+  EXPECT_TRUE(contains(load_error(kTube, {"kernel.etaa=1"}), "did you mean 'kernel.eta'"));
+}
+
+TEST(SceneOverrides, BareStringAndNumbersAndGivenMarks) {
+  const Scene s = load(kTube, {"kernel.name=quintic_spline", "time.end=0.1", "kernel.eta=1.5"});
+  EXPECT_EQ(s.kernel_name, "quintic_spline");
+  EXPECT_DOUBLE_EQ(s.t_end, 0.1);
+  EXPECT_DOUBLE_EQ(s.eta, 1.5);
+  EXPECT_TRUE(s.config.given("time.end"));
+  EXPECT_FALSE(s.config.given("density.tolerance"));
+  ASSERT_EQ(s.output_times.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.output_times.back(), 0.1);
+}
+
+TEST(SceneOverrides, LaterOverrideWins) {
+  EXPECT_DOUBLE_EQ(load(kTube, {"time.end=0.1", "time.end=0.3"}).t_end, 0.3);
+}
+
+TEST(SceneOverrides, TimeEndReschedulesTheOutputs) {
+  const Scene s = load_sod({"time.end=0.1"});
+  EXPECT_EQ(s.output_times, (std::vector<double>{0.05, 0.1}));
+}
+
+TEST(SceneOverrides, EnablingAnEffectBringsItsParameters) {
+  const Scene s = load(kTube, {"effects.enabled=[\"artificial_viscosity\"]",
+                               "effects.artificial_viscosity.alpha=0.5"});
+  EXPECT_TRUE(s.effects.viscosity);
+  EXPECT_FALSE(s.effects.conductivity);
+  EXPECT_DOUBLE_EQ(s.effects.viscosity_settings.alpha, 0.5);
+  EXPECT_DOUBLE_EQ(s.effects.viscosity_settings.beta, 2.0);
+}
+
+TEST(SceneOverrides, EffectParameterNeedsTheEffectEnabled) {
+  const std::string message = load_error(kTube, {"effects.artificial_viscosity.alpha=0.5"});
+  EXPECT_TRUE(contains(message, "effects.artificial_viscosity.alpha"));
+}
+
+TEST(SceneOverrides, DisablingAnEffectWhoseTableTheSceneGivesIsAnError) {
+  // sod.toml has [effects.artificial_conductivity]: it cannot be silently dropped.
+  const std::string message = load_error(
+      "[problem]\ngenerator = \"shock_tube\"\n[effects]\nenabled = [\"artificial_viscosity\", "
+      "\"artificial_conductivity\"]\n[effects.artificial_conductivity]\nalpha_u = 1.0\n",
+      {"effects.enabled=[\"artificial_viscosity\"]"});
+  EXPECT_TRUE(contains(message, "test.toml:5"));
+  EXPECT_TRUE(contains(message, "artificial_conductivity"));
+  EXPECT_TRUE(contains(message, kKnownEffects));
+}
+
+TEST(SceneOutput, EveryGivesASchedule) {
+  const Scene s = load(kTube + "[output]\nevery = 0.05\n");
+  ASSERT_EQ(s.output_times.size(), 4u);
+  EXPECT_DOUBLE_EQ(s.output_times[0], 0.05);
+  EXPECT_DOUBLE_EQ(s.output_times[2], 0.15);
+  EXPECT_EQ(s.output_times[3], 0.2);
+}
+
+TEST(SceneOutput, EveryThatDoesNotDivideTheEndStillEndsThere) {
+  const Scene s = load(kTube + "[output]\nevery = 0.15\n");
+  EXPECT_EQ(s.output_times, (std::vector<double>{0.15, 0.2}));
+}
+
+TEST(SceneOutput, NoScheduleWritesOnlyAtTheEnd) {
+  EXPECT_EQ(load(kTube).output_times, std::vector<double>{0.2});
+}
+
+TEST(SceneOutput, ExplicitTimesAreKeptAndEndAtTimeEnd) {
+  EXPECT_EQ(load(kTube + "[output]\ntimes = [0.01, 0.1]\n").output_times,
+            (std::vector<double>{0.01, 0.1, 0.2}));
+  EXPECT_EQ(load(kTube + "[output]\ntimes = [0.1, 0.2]\nevery = 0.01\n").output_times,
+            (std::vector<double>{0.1, 0.2}));
+}
+
+TEST(SceneOutput, BadTimesAreRejectedNamingTheEntry) {
+  const std::string decreasing = load_error(kTube + "[output]\ntimes = [0.1, 0.05]\n");
+  EXPECT_TRUE(contains(decreasing, "output.times must be increasing"));
+  EXPECT_TRUE(contains(decreasing, "entry 1 is 0.05"));
+  const std::string late = load_error(kTube + "[output]\ntimes = [0.5]\n");
+  EXPECT_TRUE(contains(late, "at most time.end = 0.2"));
+  EXPECT_TRUE(contains(late, "entry 0 is 0.5"));
+  EXPECT_TRUE(contains(load_error(kTube + "[output]\ntimes = [0.0, 0.1]\n"), "positive"));
+  EXPECT_TRUE(contains(load_error(kTube + "[output]\ntimes = [0.1, 0.1]\n"), "increasing"));
+  EXPECT_TRUE(contains(load_error(kTube + "[output]\nevery = -0.1\n"), "'output.every' is -0.1"));
+}
+
+TEST(SceneResolved, DryRunTextHasTheDefaultsAndReadsBackToTheSameScene) {
+  const Scene s = load_sod();
+  const std::string text = s.config.to_toml();
+  EXPECT_TRUE(contains(text, "[density]\ntolerance = 1e-06\nmax_iterations = 50\n"));
+  EXPECT_TRUE(contains(text, "[integrator]\nname = \"leapfrog\"\ncfl = 0.3\n"));
+  EXPECT_TRUE(contains(text, "transverse_layers = "));  // a generator default
+  EXPECT_TRUE(contains(text, "[effects.artificial_viscosity]\nalpha = 1.0\nbeta = 2.0\n"));
+
+  // A snapshot stores this text and `sph compare` reloads it.
+  const Scene again = sph::load_scene_text(text, "sod", "stored");
+  EXPECT_EQ(again.config.to_toml(), text);
+  EXPECT_EQ(again.output_times, s.output_times);
+  EXPECT_EQ(again.effects.enabled, s.effects.enabled);
+}
+
+TEST(ShockTube, ResolutionThatGivesExactEqualMassDensitiesIsAccepted) {
+  const Scene s = load(kTube);
+  const auto state = sph::generate_initial_state<1>(s);
+  EXPECT_EQ(state.particles.size(), 80 + 10);  // 80 left, 80 / 8 right
+}
+
+TEST(ShockTube, ResolutionThatCannotGiveExactDensitiesSaysWhatWouldWork) {
+  const Scene s = load(kTube, {"problem.resolution=100"});
+  const std::string message = error_of([&] { sph::generate_initial_state<1>(s); });
+  EXPECT_TRUE(contains(message, "problem.resolution = 100"));
+  EXPECT_TRUE(contains(message, "12.5"));  // 100 / 8 right-state particles
+  EXPECT_TRUE(contains(message, "whole"));
+  EXPECT_TRUE(contains(message, "resolution / 8"));
+}
+
+}  // namespace
