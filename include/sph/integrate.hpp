@@ -21,6 +21,9 @@ class Integrator {
   virtual ~Integrator() = default;
   // Prepares to integrate from `time`: evaluates the right-hand side.
   virtual void initialise(Particles<D>& particles, double time) = 0;
+  // Continues from a restart snapshot whose particles carry the derivatives
+  // of the run that wrote it. By default the same as initialise().
+  virtual void resume(Particles<D>& particles, double time) { initialise(particles, time); }
   // Takes one step, not past t_stop; returns the new time.
   virtual double step(Particles<D>& particles, double time, double t_stop) = 0;
   // The step the integrator would take next (for progress and statistics).
@@ -41,6 +44,10 @@ class Leapfrog final : public Integrator<D> {
  public:
   Leapfrog(RightHandSide<D>& rhs, TimeStepSettings settings, double fixed_dt = 0.0);
   void initialise(Particles<D>& particles, double time) override;
+  // The stored accelerations and du/dt were evaluated at the predicted state
+  // of the last step; re-evaluating at the final state would change them, so
+  // a restart uses them as they are and continues bit for bit.
+  void resume(Particles<D>&, double) override {}
   double step(Particles<D>& particles, double time, double t_stop) override;
   double last_step() const override { return last_dt_; }
   std::vector<std::pair<std::string, double>> counters() const override;
