@@ -162,7 +162,10 @@ RunResult run(const Scene& scene, const RunOptions& options) {
 
   Progress progress(!options.quiet);
   try {
-    integrator->initialise(p, time);
+    if (options.restart)
+      integrator->resume(p, time);
+    else
+      integrator->initialise(p, time);
     rhs.check_state(p, time, step);
     const Totals start = compute_totals(p, scene.effects);
     if (!options.restart && options.write_initial_snapshot)
@@ -220,6 +223,11 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   result.steps = step;
   result.end_time = time;
   result.counters = integrator->counters();
+  if (rhs.evaluations() > 0 && p.size() > 0) {
+    const double per = static_cast<double>(rhs.evaluations()) * static_cast<double>(p.size());
+    result.counters.emplace_back("h_iterations_per_particle", rhs.density_iterations() / per);
+    result.counters.emplace_back("neighbours_per_particle", rhs.pair_interactions() / per);
+  }
   result.comparison = compare_with_exact<D>(scene, p, state.domain, time);
 
   std::ofstream summary(options.out_dir / "summary.json");

@@ -112,10 +112,10 @@ class SedovTaylor {
  private:
   // Similarity functions of Kamm & Timmes eqs. 38–41 at y = log(c V - 1).
   struct Profile {
-    double lambda;      // r / R
-    double v;           // similarity velocity V: u = V r / t
-    double g;           // rho / rho_2
-    double h;           // p / p_2
+    double lambda;       // r / R
+    double v;            // similarity velocity V: u = V r / t
+    double g;            // rho / rho_2
+    double h;            // p / p_2
     double dlog_lambda;  // d log(lambda) / dy
   };
   Profile profile(double y) const;

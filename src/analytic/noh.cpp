@@ -27,7 +27,9 @@ Noh::Noh(int dimension, double gamma, double rho0)
   }
 }
 
-double Noh::shock_radius(double t) const { return 0.5 * (gamma_ - 1.0) * t; }
+double Noh::shock_radius(double t) const {
+  return 0.5 * (gamma_ - 1.0) * t;
+}
 
 GasState Noh::sample(double r, double t) const {
   r = std::abs(r);

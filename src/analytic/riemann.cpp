@@ -12,13 +12,16 @@ namespace sph::analytic {
 
 namespace {
 
-bool finite_non_negative(double x) { return std::isfinite(x) && x >= 0.0; }
+bool finite_non_negative(double x) {
+  return std::isfinite(x) && x >= 0.0;
+}
 
 void check_state(const GasState& s, const char* side) {
   if (!finite_non_negative(s.density) || !finite_non_negative(s.pressure) ||
       !std::isfinite(s.velocity)) {
-    throw std::invalid_argument(std::string("RiemannSolver: ") + side +
-                                " state needs finite velocity and non-negative density and pressure");
+    throw std::invalid_argument(
+        std::string("RiemannSolver: ") + side +
+        " state needs finite velocity and non-negative density and pressure");
   }
   if (s.density == 0.0 && s.pressure != 0.0) {
     throw std::invalid_argument(std::string("RiemannSolver: ") + side +
@@ -44,8 +47,8 @@ RiemannSolver::RiemannSolver(GasState left, GasState right, double gamma)
   solve_star_region();
 }
 
-void RiemannSolver::pressure_function(double p, const GasState& side, double sound_speed,
-                                      double& f, double& df) const {
+void RiemannSolver::pressure_function(double p, const GasState& side, double sound_speed, double& f,
+                                      double& df) const {
   const double g = gamma_;
   if (p > side.pressure) {
     // Shock branch, eq. 4.6 (first line) with A_K, B_K of eq. 4.8.
@@ -186,8 +189,7 @@ GasState RiemannSolver::sample_left(double xi) const {
   }
   // Inside the left fan, eq. 4.56; the vacuum case stops at the front, where
   // the bracket reaches 0.
-  const double c = std::max(
-      0.0, 2.0 / (g + 1.0) + (g - 1.0) / ((g + 1.0) * a) * (s.velocity - xi));
+  const double c = std::max(0.0, 2.0 / (g + 1.0) + (g - 1.0) / ((g + 1.0) * a) * (s.velocity - xi));
   return {s.density * std::pow(c, 2.0 / (g - 1.0)),
           2.0 / (g + 1.0) * (a + 0.5 * (g - 1.0) * s.velocity + xi),
           s.pressure * std::pow(c, 2.0 * g / (g - 1.0))};
@@ -207,8 +209,7 @@ GasState RiemannSolver::sample_right(double xi) const {
     const double a_star = a * std::pow(p_star_ / s.pressure, 0.5 * (g - 1.0) / g);
     if (xi <= u_star_ + a_star) return {rho_star_right_, u_star_, p_star_};
   }
-  const double c = std::max(
-      0.0, 2.0 / (g + 1.0) - (g - 1.0) / ((g + 1.0) * a) * (s.velocity - xi));
+  const double c = std::max(0.0, 2.0 / (g + 1.0) - (g - 1.0) / ((g + 1.0) * a) * (s.velocity - xi));
   return {s.density * std::pow(c, 2.0 / (g - 1.0)),
           2.0 / (g + 1.0) * (-a + 0.5 * (g - 1.0) * s.velocity + xi),
           s.pressure * std::pow(c, 2.0 * g / (g - 1.0))};
@@ -222,16 +223,20 @@ GasState RiemannSolver::sample(double xi) const {
   // its own, so its front is the other side's.
   const double front_left = vacuum_left_ ? right_.velocity - 2.0 * sound_right_ / (g - 1.0)
                                          : left_.velocity + 2.0 * sound_left_ / (g - 1.0);
-  const double front_right = vacuum_right_ ? front_left
-                                           : right_.velocity - 2.0 * sound_right_ / (g - 1.0);
+  const double front_right =
+      vacuum_right_ ? front_left : right_.velocity - 2.0 * sound_right_ / (g - 1.0);
   if (!vacuum_left_ && xi < front_left) return sample_left(xi);
   if (!vacuum_right_ && xi > front_right) return sample_right(xi);
   return kVacuum;
 }
 
-double RiemannSolver::leftmost_speed() const { return wave_speeds().front(); }
+double RiemannSolver::leftmost_speed() const {
+  return wave_speeds().front();
+}
 
-double RiemannSolver::rightmost_speed() const { return wave_speeds().back(); }
+double RiemannSolver::rightmost_speed() const {
+  return wave_speeds().back();
+}
 
 std::vector<double> RiemannSolver::wave_speeds() const {
   const double g = gamma_;

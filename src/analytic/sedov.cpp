@@ -52,8 +52,7 @@ struct GaussLegendre {
   }
 };
 
-// Integral of f over [a, b], bisecting until the 8-point rule on the halves
-// agrees with the rule on the whole to 1e-13 relative.
+// 8-point Gauss–Legendre rule on [a, b].
 template <typename F>
 double gauss_legendre_8(const F& f, double a, double b) {
   static const GaussLegendre<8> rule;
@@ -63,18 +62,19 @@ double gauss_legendre_8(const F& f, double a, double b) {
   return half * sum;
 }
 
+// Bisects [a, b] until the halves agree with the whole to `tolerance`, or the
+// shared budget of rule evaluations runs out (round-off can make the
+// criterion unreachable, e.g. for gamma close to 2).
 template <typename F>
-double adaptive_gauss_legendre(const F& f, double a, double b, int depth,
-                               double whole = std::numeric_limits<double>::quiet_NaN()) {
-  if (std::isnan(whole)) whole = gauss_legendre_8(f, a, b);
+double adaptive_gauss_legendre(const F& f, double a, double b, double whole, double tolerance,
+                               int& budget) {
   const double mid = 0.5 * (a + b);
   const double left = gauss_legendre_8(f, a, mid);
   const double right = gauss_legendre_8(f, mid, b);
-  if (depth >= 40 || std::abs(left + right - whole) <= 1e-13 * std::abs(left + right)) {
-    return left + right;
-  }
-  return adaptive_gauss_legendre(f, a, mid, depth + 1, left) +
-         adaptive_gauss_legendre(f, mid, b, depth + 1, right);
+  budget -= 2;
+  if (budget <= 0 || std::abs(left + right - whole) <= tolerance) return left + right;
+  return adaptive_gauss_legendre(f, a, mid, left, tolerance, budget) +
+         adaptive_gauss_legendre(f, mid, b, right, tolerance, budget);
 }
 
 // Surface of the unit "sphere" in D dimensions: the planar case counts both
@@ -179,12 +179,20 @@ double SedovTaylor::energy_integral() const {
   // adaptively.
   const double length = 50.0 / (j * -a2_);
   constexpr int kGrading = 40;
-  double sum = 0.0;
-  double inner = length;
+  std::array<double, kGrading + 2> edges{};
+  for (int k = 0; k <= kGrading; ++k) edges[k] = y_shock_ - length * std::ldexp(1.0, -k);
+  edges[kGrading + 1] = y_shock_;
+  std::array<double, kGrading + 1> coarse{};
+  double estimate = 0.0;
   for (int k = 0; k <= kGrading; ++k) {
-    const double outer = k == kGrading ? 0.0 : length * std::ldexp(1.0, -(k + 1));
-    sum += adaptive_gauss_legendre(integrand, y_shock_ - inner, y_shock_ - outer, 0);
-    inner = outer;
+    coarse[k] = gauss_legendre_8(integrand, edges[k], edges[k + 1]);
+    estimate += coarse[k];
+  }
+  int budget = 100000;
+  double sum = 0.0;
+  for (int k = 0; k <= kGrading; ++k) {
+    sum += adaptive_gauss_legendre(integrand, edges[k], edges[k + 1], coarse[k],
+                                   1e-14 * std::abs(estimate), budget);
   }
   return unit_surface(j) * sum;
 }

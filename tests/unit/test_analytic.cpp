@@ -25,8 +25,7 @@ using sph::analytic::SedovTaylor;
 double integrate(const std::function<double(double)>& f, double a, double b, int panels) {
   const double s = std::sqrt(10.0 / 7.0);
   const std::array<double, 5> nodes{0.0, -std::sqrt(5.0 - 2.0 * s) / 3.0,
-                                    std::sqrt(5.0 - 2.0 * s) / 3.0,
-                                    -std::sqrt(5.0 + 2.0 * s) / 3.0,
+                                    std::sqrt(5.0 - 2.0 * s) / 3.0, -std::sqrt(5.0 + 2.0 * s) / 3.0,
                                     std::sqrt(5.0 + 2.0 * s) / 3.0};
   const double w1 = (322.0 + 13.0 * std::sqrt(70.0)) / 900.0;
   const double w2 = (322.0 - 13.0 * std::sqrt(70.0)) / 900.0;
@@ -47,12 +46,16 @@ struct StarState {
 };
 
 // Toro (2009) table 4.1 initial data; gamma = 1.4 throughout.
-constexpr GasState kToroLeft[5] = {
-    {1.0, 0.0, 1.0}, {1.0, -2.0, 0.4}, {1.0, 0.0, 1000.0}, {1.0, 0.0, 0.01},
-    {5.99924, 19.5975, 460.894}};
-constexpr GasState kToroRight[5] = {
-    {0.125, 0.0, 0.1}, {1.0, 2.0, 0.4}, {1.0, 0.0, 0.01}, {1.0, 0.0, 100.0},
-    {5.99242, -6.19633, 46.0950}};
+constexpr GasState kToroLeft[5] = {{1.0, 0.0, 1.0},
+                                   {1.0, -2.0, 0.4},
+                                   {1.0, 0.0, 1000.0},
+                                   {1.0, 0.0, 0.01},
+                                   {5.99924, 19.5975, 460.894}};
+constexpr GasState kToroRight[5] = {{0.125, 0.0, 0.1},
+                                    {1.0, 2.0, 0.4},
+                                    {1.0, 0.0, 0.01},
+                                    {1.0, 0.0, 100.0},
+                                    {5.99242, -6.19633, 46.0950}};
 
 // Half a unit in the last digit of each published value.
 void expect_star_state(int test, StarState published, StarState half_ulp) {
@@ -185,8 +188,8 @@ TEST(RiemannConservation, SampledProfileConservesMassMomentumEnergy) {
   const double gamma = 1.4;
   for (const auto& [left, right] : sampling_cases()) {
     const RiemannSolver solver(left, right, gamma);
-    const double extent = std::max(std::abs(solver.leftmost_speed()),
-                                   std::abs(solver.rightmost_speed()));
+    const double extent =
+        std::max(std::abs(solver.leftmost_speed()), std::abs(solver.rightmost_speed()));
     const double t = 0.9 / extent;
     std::vector<double> breaks{-1.0, 1.0};
     for (double s : solver.wave_speeds()) breaks.push_back(std::clamp(s * t, -1.0, 1.0));
@@ -196,8 +199,8 @@ TEST(RiemannConservation, SampledProfileConservesMassMomentumEnergy) {
       double sum = 0.0;
       for (std::size_t k = 0; k + 1 < breaks.size(); ++k) {
         if (breaks[k + 1] > breaks[k]) {
-          sum += integrate([&](double x) { return density_of(solver.sample(x / t)); },
-                           breaks[k], breaks[k + 1], 4);
+          sum += integrate([&](double x) { return density_of(solver.sample(x / t)); }, breaks[k],
+                           breaks[k + 1], 4);
         }
       }
       return sum;
@@ -216,9 +219,10 @@ TEST(RiemannConservation, SampledProfileConservesMassMomentumEnergy) {
     const auto energy_flux = [&](const GasState& s) {
       return s.velocity * (energy(s) + s.pressure);
     };
-    const double expected_mass = left.density + right.density + t * (mass_flux(left) - mass_flux(right));
-    const double expected_momentum = mass_flux(left) + mass_flux(right) +
-                                     t * (momentum_flux(left) - momentum_flux(right));
+    const double expected_mass =
+        left.density + right.density + t * (mass_flux(left) - mass_flux(right));
+    const double expected_momentum =
+        mass_flux(left) + mass_flux(right) + t * (momentum_flux(left) - momentum_flux(right));
     const double expected_energy =
         energy(left) + energy(right) + t * (energy_flux(left) - energy_flux(right));
     const double tol = 1e-10;
@@ -345,8 +349,7 @@ TEST(SedovShock, PostShockStateIsStrongShockJump) {
       const GasState centre = sedov.sample(0.0, t);
       EXPECT_EQ(centre.density, 0.0);
       EXPECT_GT(centre.pressure, 0.0);
-      EXPECT_NEAR(sedov.sample(1e-6 * radius, t).pressure, centre.pressure,
-                  1e-6 * centre.pressure);
+      EXPECT_NEAR(sedov.sample(1e-6 * radius, t).pressure, centre.pressure, 1e-6 * centre.pressure);
     }
   }
 }
@@ -396,13 +399,16 @@ TEST(SedovProfile, SatisfiesEulerEquations) {
         const auto log_entropy = [&](const GasState& g) {
           return std::log(g.pressure) - gamma * std::log(g.density);
         };
-        const double mass = d_t(rho) + d_r(mass_flux) + (dimension - 1) * s.density * s.velocity / r;
+        const double mass =
+            d_t(rho) + d_r(mass_flux) + (dimension - 1) * s.density * s.velocity / r;
         const double momentum = d_t(u) + s.velocity * d_r(u) + d_r(p) / s.density;
         const double entropy = d_t(log_entropy) + s.velocity * d_r(log_entropy);
         // Each residual relative to the size of its terms, ~ q u / r.
         const double rate = s.velocity / r + 1.0 / t;
-        EXPECT_NEAR(mass / (s.density * rate), 0.0, 1e-6) << dimension << " " << gamma << " " << lambda;
-        EXPECT_NEAR(momentum / (s.velocity * rate), 0.0, 1e-6) << dimension << " " << gamma << " " << lambda;
+        EXPECT_NEAR(mass / (s.density * rate), 0.0, 1e-6)
+            << dimension << " " << gamma << " " << lambda;
+        EXPECT_NEAR(momentum / (s.velocity * rate), 0.0, 1e-6)
+            << dimension << " " << gamma << " " << lambda;
         EXPECT_NEAR(entropy / rate, 0.0, 1e-6) << dimension << " " << gamma << " " << lambda;
       }
     }

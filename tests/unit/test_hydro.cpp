@@ -1,0 +1,221 @@
+// The force pass: conservation by construction (antisymmetric pair terms),
+// a uniform gas at rest stays at rest, and effects compute only when named.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "sph/hydro.hpp"
+#include "sph/problems.hpp"
+#include "sph/right_hand_side.hpp"
+#include "sph/scene.hpp"
+#include "sph/simulation.hpp"
+
+namespace {
+
+using namespace sph;
+
+// A jittered periodic lattice with random velocities and internal energies:
+// nothing about it is symmetric, so conservation cannot hold by accident.
+template <int D>
+Particles<D> disordered_gas(int per_axis, Domain<D>& domain, unsigned seed) {
+  domain.lower.setZero();
+  domain.upper.setOnes();
+  Eigen::Matrix<int, D, 1> counts;
+  counts.setConstant(per_axis);
+  Particles<D> p;
+  const VecArray<D> x = regular_lattice<D>(domain.lower, domain.upper, counts);
+  p.resize(x.cols());
+  p.position = x;
+  std::mt19937_64 random(seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    for (int k = 0; k < D; ++k) {
+      p.position(k, i) += 0.2 / per_axis * unit(random);
+      p.velocity(k, i) = 0.5 * unit(random);
+    }
+    domain.wrap(p.position.col(i));
+    p.internal_energy[i] = 1.0 + 0.5 * unit(random);
+    p.mass[i] = (1.0 + 0.3 * unit(random)) / static_cast<double>(p.size());
+    p.id[i] = i;
+  }
+  return p;
+}
+
+EffectSettings all_pair_effects(bool balsara, bool switch_on) {
+  EffectSettings e;
+  e.viscosity = true;
+  e.conductivity = true;
+  e.viscosity_settings.balsara = balsara;
+  e.viscosity_settings.switch_kind = switch_on ? "morris_monaghan" : "none";
+  e.enabled = {"artificial_viscosity", "artificial_conductivity"};
+  return e;
+}
+
+template <int D>
+void check_conservation(int per_axis, const EffectSettings& effects) {
+  Domain<D> domain;
+  Particles<D> p = disordered_gas<D>(per_axis, domain, 7 + D);
+  RightHandSide<D> rhs(domain, Kernel::from_name("cubic_spline", D), DensitySettings{},
+                       EquationOfState{}, effects);
+  rhs.evaluate(p);
+  Vec<D> momentum_rate = Vec<D>::Zero();
+  double momentum_scale = 0.0, energy_rate = 0.0, energy_scale = 0.0;
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    momentum_rate += p.mass[i] * p.acceleration.col(i);
+    momentum_scale += p.mass[i] * p.acceleration.col(i).norm();
+    const double kinetic = p.mass[i] * p.velocity.col(i).dot(p.acceleration.col(i));
+    const double thermal = p.mass[i] * p.du_dt[i];
+    energy_rate += kinetic + thermal;
+    energy_scale += std::abs(kinetic) + std::abs(thermal);
+  }
+  ASSERT_GT(momentum_scale, 0.0);
+  EXPECT_LT(momentum_rate.norm() / momentum_scale, 1e-13) << D << "D";
+  EXPECT_LT(std::abs(energy_rate) / energy_scale, 1e-13) << D << "D";
+}
+
+TEST(HydroConservation, MomentumAndEnergyWithViscosityAndConductivity) {
+  check_conservation<1>(64, all_pair_effects(false, false));
+  check_conservation<2>(16, all_pair_effects(false, false));
+  check_conservation<3>(8, all_pair_effects(false, false));
+}
+
+TEST(HydroConservation, WithBalsaraAndSwitch) {
+  check_conservation<2>(16, all_pair_effects(true, true));
+  check_conservation<3>(8, all_pair_effects(true, true));
+}
+
+TEST(HydroConservation, PressureOnly) {
+  check_conservation<1>(64, EffectSettings{});
+  check_conservation<3>(8, EffectSettings{});
+}
+
+// A uniform periodic lattice at rest feels no force and stays at rest.
+template <int D>
+void check_rest(int per_axis) {
+  Domain<D> domain;
+  domain.lower.setZero();
+  domain.upper.setOnes();
+  Eigen::Matrix<int, D, 1> counts;
+  counts.setConstant(per_axis);
+  Particles<D> p;
+  p.position = regular_lattice<D>(domain.lower, domain.upper, counts);
+  const Eigen::Index n = p.position.cols();
+  const VecArray<D> x0 = p.position;
+  p.resize(n);
+  p.position = x0;
+  p.mass.setConstant(1.0 / n);
+  p.internal_energy.setConstant(1.5);
+  for (Eigen::Index i = 0; i < n; ++i) p.id[i] = i;
+  RightHandSide<D> rhs(domain, Kernel::from_name("cubic_spline", D), DensitySettings{},
+                       EquationOfState{}, all_pair_effects(false, false));
+  rhs.evaluate(p);
+  // Pressure gradient scale P/(rho h) = 1 / h: the acceleration is zero up
+  // to round-off of sums of that size.
+  const double scale = 1.0 / p.smoothing_length.maxCoeff();
+  EXPECT_LT(p.acceleration.cwiseAbs().maxCoeff(), 1e-12 * scale) << D << "D";
+  EXPECT_LT(p.du_dt.cwiseAbs().maxCoeff(), 1e-12) << D << "D";
+}
+
+TEST(HydroRest, UniformLatticeFeelsNoForce) {
+  check_rest<1>(50);
+  check_rest<2>(20);
+  check_rest<3>(10);
+}
+
+TEST(HydroRest, UniformLatticeStaysAtRestOverSteps) {
+  const Scene scene = load_scene_text(R"(
+[problem]
+generator = "uniform_box"
+dimension = 2
+resolution = 16
+[time]
+end = 0.5
+[effects]
+enabled = ["artificial_viscosity", "artificial_conductivity"]
+)",
+                                      "rest", "<test>");
+  RunOptions options;
+  options.out_dir = std::filesystem::temp_directory_path() / "sph_test_rest";
+  options.overwrite = true;
+  options.quiet = true;
+  std::filesystem::remove_all(options.out_dir);
+  const RunResult r = run_scene(scene, options);
+  EXPECT_GT(r.steps, 10);
+  EXPECT_LT(r.energy_error, 1e-13);
+  std::filesystem::remove_all(options.out_dir);
+}
+
+TEST(HydroEffects, GravityIsAUniformBodyAcceleration) {
+  Domain<2> domain;
+  Particles<2> p = disordered_gas<2>(12, domain, 3);
+  EffectSettings plain;
+  EffectSettings gravity;
+  gravity.gravity = true;
+  gravity.gravity_acceleration = {0.25, -1.5, 0.0};
+  RightHandSide<2> without(domain, Kernel::from_name("cubic_spline", 2), DensitySettings{},
+                           EquationOfState{}, plain);
+  RightHandSide<2> with(domain, Kernel::from_name("cubic_spline", 2), DensitySettings{},
+                        EquationOfState{}, gravity);
+  Particles<2> q = p;
+  without.evaluate(p);
+  with.evaluate(q);
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    EXPECT_NEAR(q.acceleration(0, i) - p.acceleration(0, i), 0.25, 1e-12);
+    EXPECT_NEAR(q.acceleration(1, i) - p.acceleration(1, i), -1.5, 1e-12);
+  }
+  EXPECT_EQ(q.du_dt, p.du_dt);
+}
+
+TEST(HydroEffects, FieldsExistOnlyForEffectsThatNeedThem) {
+  Domain<2> domain;
+  Particles<2> p = disordered_gas<2>(12, domain, 5);
+  Particles<2> q = p;
+  RightHandSide<2> plain(domain, Kernel::from_name("cubic_spline", 2), DensitySettings{},
+                         EquationOfState{}, EffectSettings{});
+  plain.evaluate(p);
+  EXPECT_EQ(p.alpha.size(), 0);
+  EXPECT_EQ(p.velocity_divergence.size(), 0);
+  RightHandSide<2> switched(domain, Kernel::from_name("cubic_spline", 2), DensitySettings{},
+                            EquationOfState{}, all_pair_effects(false, true));
+  switched.evaluate(q);
+  EXPECT_EQ(q.alpha.size(), q.size());
+  EXPECT_EQ(q.velocity_divergence.size(), q.size());
+}
+
+TEST(HydroEffects, ViscosityHeatsAConvergingFlowAndConductivityCoolsHotSpots) {
+  // Two streams meeting: viscosity must turn kinetic energy into heat.
+  Domain<1> domain;
+  Particles<1> p = disordered_gas<1>(64, domain, 11);
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    p.velocity(0, i) = p.position(0, i) < 0.5 ? 1.0 : -1.0;
+    p.internal_energy[i] = 1.0;
+  }
+  EffectSettings visc;
+  visc.viscosity = true;
+  Particles<1> q = p;
+  RightHandSide<1> pressure_only(domain, Kernel::from_name("cubic_spline", 1), DensitySettings{},
+                                 EquationOfState{}, EffectSettings{});
+  RightHandSide<1> viscous(domain, Kernel::from_name("cubic_spline", 1), DensitySettings{},
+                           EquationOfState{}, visc);
+  pressure_only.evaluate(p);
+  viscous.evaluate(q);
+  double extra_heating = 0.0;
+  for (Eigen::Index i = 0; i < p.size(); ++i) extra_heating += p.mass[i] * (q.du_dt[i] - p.du_dt[i]);
+  EXPECT_GT(extra_heating, 0.0);
+
+  // A hot particle in a cold uniform gas at rest loses energy to conduction.
+  Particles<1> r = disordered_gas<1>(64, domain, 13);
+  r.velocity.setZero();
+  r.internal_energy.setConstant(1.0);
+  r.internal_energy[32] = 5.0;
+  EffectSettings cond;
+  cond.conductivity = true;
+  RightHandSide<1> conducting(domain, Kernel::from_name("cubic_spline", 1), DensitySettings{},
+                              EquationOfState{}, cond);
+  Particles<1> s = r;
+  pressure_only.evaluate(r);
+  conducting.evaluate(s);
+  EXPECT_LT(s.du_dt[32] - r.du_dt[32], 0.0);
+}
+
+}  // namespace
