@@ -1,0 +1,58 @@
+// A run restarted from one of its snapshots ends bit for bit where the
+// uninterrupted run ends (leapfrog with a fixed step count).
+#include <gtest/gtest.h>
+
+#include "../support/scene_runner.hpp"
+#include "sph/snapshot.hpp"
+
+namespace {
+
+using namespace sph;
+using namespace sph::testing_support;
+
+TEST(Restart, LeapfrogContinuesBitForBit) {
+  const std::vector<std::string> overrides{"problem.resolution=200", "time.end=0.06",
+                                           "output.every=0.02", "integrator.fixed_dt=0.0005"};
+  const Scene scene = named_scene("sod", overrides);
+  TempFolder whole("restart_whole"), part("restart_part");
+  const RunResult uninterrupted = run_in(scene, whole.path());
+  ASSERT_EQ(uninterrupted.snapshots.size(), 4u);
+  const RunResult resumed = run_in(scene, part.path(), uninterrupted.snapshots[1]);
+  ASSERT_FALSE(resumed.snapshots.empty());
+  const Snapshot<1> a = read_snapshot<1>(uninterrupted.snapshots.back());
+  const Snapshot<1> b = read_snapshot<1>(resumed.snapshots.back());
+  EXPECT_EQ(a.info.time, b.info.time);
+  EXPECT_EQ(a.info.step, b.info.step);
+  EXPECT_TRUE(a.particles.position == b.particles.position);
+  EXPECT_TRUE(a.particles.velocity == b.particles.velocity);
+  EXPECT_TRUE(a.particles.internal_energy == b.particles.internal_energy);
+  EXPECT_TRUE(a.particles.density == b.particles.density);
+  EXPECT_TRUE(a.particles.smoothing_length == b.particles.smoothing_length);
+  EXPECT_EQ(resumed.snapshots.back().filename(), uninterrupted.snapshots.back().filename());
+}
+
+TEST(Restart, WithTheViscositySwitchAndAdaptiveSteps) {
+  const std::vector<std::string> overrides{"problem.resolution=200", "time.end=0.06",
+                                           "output.every=0.03",
+                                           "effects.artificial_viscosity.switch=morris_monaghan"};
+  const Scene scene = named_scene("sod", overrides);
+  TempFolder whole("restart_switch_whole"), part("restart_switch_part");
+  const RunResult uninterrupted = run_in(scene, whole.path());
+  const RunResult resumed = run_in(scene, part.path(), uninterrupted.snapshots[1]);
+  const Snapshot<1> a = read_snapshot<1>(uninterrupted.snapshots.back());
+  const Snapshot<1> b = read_snapshot<1>(resumed.snapshots.back());
+  EXPECT_TRUE(a.particles.position == b.particles.position);
+  EXPECT_TRUE(a.particles.alpha == b.particles.alpha);
+  EXPECT_EQ(a.particles.alpha.size(), a.particles.size());
+}
+
+TEST(Restart, RefusesASnapshotOfAnotherDimension) {
+  const Scene one_d = named_scene("sod", {"problem.resolution=80", "time.end=0.01"});
+  TempFolder first("restart_dim_a"), second("restart_dim_b");
+  const RunResult r = run_in(one_d, first.path());
+  const Scene two_d = named_scene("sod", {"problem.dimension=2", "problem.resolution=48"});
+  EXPECT_THROW(run_in(two_d, second.path(), r.snapshots.back()), ConfigError);
+  EXPECT_FALSE(std::filesystem::exists(second.path()));
+}
+
+}  // namespace

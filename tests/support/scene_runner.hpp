@@ -1,0 +1,48 @@
+// Test support: run a scene in-process into a fresh temporary folder.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "sph/scene.hpp"
+#include "sph/simulation.hpp"
+
+namespace sph::testing_support {
+
+// A folder under the system temp dir, emptied now and removed on scope exit.
+class TempFolder {
+ public:
+  explicit TempFolder(const std::string& name)
+      : path_(std::filesystem::temp_directory_path() / ("sph_test_" + name)) {
+    std::filesystem::remove_all(path_);
+  }
+  ~TempFolder() { std::filesystem::remove_all(path_); }
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+inline Scene named_scene(const std::string& name, const std::vector<std::string>& overrides) {
+  return load_scene(find_scene_file(name), overrides);
+}
+
+inline RunResult run_in(const Scene& scene, const std::filesystem::path& out,
+                        std::optional<std::filesystem::path> restart = std::nullopt) {
+  RunOptions options;
+  options.out_dir = out;
+  options.overwrite = true;
+  options.quiet = true;
+  options.restart = restart;
+  return run_scene(scene, options);
+}
+
+inline double metric(const RunResult& r, const std::string& name) {
+  if (r.comparison)
+    for (const auto& m : r.comparison->metrics)
+      if (m.name == name) return m.value;
+  return std::nan("");
+}
+
+}  // namespace sph::testing_support
