@@ -22,13 +22,21 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   const double beta = inputs.beta;
   const double alpha_u = inputs.alpha_u;
   const ScalarArray* alpha = inputs.alpha;
+  // Per-particle factors computed once, not once per pair: 1/h and
+  // P/(Ω ρ²) (the pair loop then has a single division, 1/r).
+  const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
+  const ScalarArray A = p.pressure.cwiseQuotient(
+      p.omega.cwiseProduct(p.density).cwiseProduct(p.density));
+  const double sigma = kernel.normalisation();
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < n; ++i) {
     const Vec<D> xi = p.position.col(i);
     const Vec<D> vi = p.velocity.col(i);
-    const double hi_inv = 1.0 / p.smoothing_length[i];
+    const double hi_inv = h_inv[i];
+    // σ / h^(D+1): turns dw/dq into dW/dr.
+    const double gi = sigma * std::pow(hi_inv, D + 1);
     const double rhoi = p.density[i];
-    const double Ai = p.pressure[i] / (p.omega[i] * rhoi * rhoi);
+    const double Ai = A[i];
     const double ci = p.sound_speed[i];
     const double ui = p.internal_energy[i];
     const double Pi = p.pressure[i];
@@ -41,11 +49,13 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       const std::int32_t j = list.index[s];
       const Vec<D> dx = domain.separation(xi, p.position.col(j));
       const double r = dx.norm();
-      const double hj_inv = 1.0 / p.smoothing_length[j];
-      const double Fi = kernel.gradient_factor(r, hi_inv);
-      const double Fj = kernel.gradient_factor(r, hj_inv);
+      const double r_inv = r > 0.0 ? 1.0 / r : 0.0;
+      const double hj_inv = h_inv[j];
+      // (dW/dr)/r at h_i and at h_j: ∇_i W = F dx.
+      const double Fi = gi * kernel.dw_dq(r * hi_inv) * r_inv;
+      const double Fj = sigma * std::pow(hj_inv, D + 1) * kernel.dw_dq(r * hj_inv) * r_inv;
       const double rhoj = p.density[j];
-      const double Aj = p.pressure[j] / (p.omega[j] * rhoj * rhoj);
+      const double Aj = A[j];
       const double mj = p.mass[j];
       const Vec<D> vij = vi - p.velocity.col(j);
       const double vdotr = vij.dot(dx);
@@ -53,7 +63,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       // Pressure pair term and the matching energy term.
       acc -= (mj * (Ai * Fi + Aj * Fj)) * dx;
       du += mj * Ai * Fi * vdotr;
-      const double w = r > 0.0 ? vdotr / r : 0.0;
+      const double w = vdotr * r_inv;
       const double approach = w < 0.0 ? -w : 0.0;
       vsig_max = std::max(vsig_max, 0.5 * (ci + cj) + 2.0 * approach);
       if constexpr (Viscosity || Conductivity) {
