@@ -25,16 +25,18 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   // Per-particle factors computed once, not once per pair: 1/h and
   // P/(Ω ρ²) (the pair loop then has a single division, 1/r).
   const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
+  // σ / h^(D+1): turns dw/dq into dW/dr (a pow per pair would cost more than
+  // the rest of the pair term).
+  ScalarArray g(n);
+  for (Eigen::Index i = 0; i < n; ++i) g[i] = kernel.normalisation() * std::pow(h_inv[i], D + 1);
   const ScalarArray A = p.pressure.cwiseQuotient(
       p.omega.cwiseProduct(p.density).cwiseProduct(p.density));
-  const double sigma = kernel.normalisation();
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < n; ++i) {
     const Vec<D> xi = p.position.col(i);
     const Vec<D> vi = p.velocity.col(i);
     const double hi_inv = h_inv[i];
-    // σ / h^(D+1): turns dw/dq into dW/dr.
-    const double gi = sigma * std::pow(hi_inv, D + 1);
+    const double gi = g[i];
     const double rhoi = p.density[i];
     const double Ai = A[i];
     const double ci = p.sound_speed[i];
@@ -53,7 +55,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       const double hj_inv = h_inv[j];
       // (dW/dr)/r at h_i and at h_j: ∇_i W = F dx.
       const double Fi = gi * kernel.dw_dq(r * hi_inv) * r_inv;
-      const double Fj = sigma * std::pow(hj_inv, D + 1) * kernel.dw_dq(r * hj_inv) * r_inv;
+      const double Fj = g[j] * kernel.dw_dq(r * hj_inv) * r_inv;
       const double rhoj = p.density[j];
       const double Aj = A[j];
       const double mj = p.mass[j];

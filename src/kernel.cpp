@@ -155,13 +155,6 @@ Kernel::Kernel(std::string name, int dimension, std::vector<double> knots,
   std_dev_ = std::sqrt(sigma_ * unit_sphere_surface(dimension) * second_moment / dimension);
 }
 
-double Kernel::evaluate(double q, const std::vector<Coefficients>& pieces) const {
-  if (q < 0.0 || q >= support_) return 0.0;
-  int piece = 0;
-  while (q >= knots_[piece + 1]) ++piece;
-  return horner(pieces[piece], knots_[piece + 1] - q);
-}
-
 double Kernel::evaluate_left(double q, const std::vector<Coefficients>& pieces) const {
   if (q <= 0.0 || q > support_) return 0.0;
   int piece = 0;

@@ -126,7 +126,13 @@ class Kernel {
     for (int k = degree_ - 1; k >= 0; --k) sum = sum * q + c[k];
     return sum;
   }
-  double evaluate(double q, const std::vector<Coefficients>& pieces) const;
+  // Inline: the pair loops call this twice per pair.
+  double evaluate(double q, const std::vector<Coefficients>& pieces) const {
+    if (q < 0.0 || q >= support_) return 0.0;
+    int piece = 0;
+    while (q >= knots_[piece + 1]) ++piece;
+    return horner(pieces[piece], knots_[piece + 1] - q);
+  }
   double evaluate_left(double q, const std::vector<Coefficients>& pieces) const;
   double h_to_dim(double h) const {
     return dimension_ == 1 ? h : (dimension_ == 2 ? h * h : h * h * h);
