@@ -109,6 +109,7 @@ void expect_bitwise_equal(const A& expected, const A& actual, const char* what) 
   ASSERT_EQ(expected.rows(), actual.rows()) << what;
   ASSERT_EQ(expected.cols(), actual.cols()) << what;
   const auto bytes = static_cast<std::size_t>(expected.size()) * sizeof(typename A::Scalar);
+  if (bytes == 0) return;  // memcmp must not see the null data of empty arrays
   EXPECT_EQ(0, std::memcmp(expected.data(), actual.data(), bytes)) << what << " differs";
 }
 
