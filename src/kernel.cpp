@@ -1,6 +1,7 @@
 #include "sph/kernel.hpp"
 
 #include <algorithm>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -149,6 +150,14 @@ Kernel::Kernel(std::string name, int dimension, std::vector<double> knots,
     integral += (pieces[k] * q_of_t.power(dimension - 1)).integral_times_power(0, 0.0, width);
     second_moment += (pieces[k] * q_of_t.power(dimension + 1)).integral_times_power(0, 0.0, width);
   }
+  // The zero piece beyond H, and the tables of the branch-free lookup.
+  w_.push_back(Coefficients{});
+  dw_.push_back(Coefficients{});
+  d2w_.push_back(Coefficients{});
+  const int count = static_cast<int>(pieces.size());
+  for (int k = 0; k < kMaxPieces; ++k)
+    piece_start_[k] = k < count ? knots_[k + 1] : std::numeric_limits<double>::infinity();
+  for (int k = 0; k <= kMaxPieces; ++k) piece_end_[k] = k < count ? knots_[k + 1] : support_;
   // The seed's rule, term by term: 1/sigma = S_D ∫ w q^(D-1) dq.
   sigma_ = 1.0 / (unit_sphere_surface(dimension) * integral);
   // Per-axis variance: (1/D) ∫ |q|² W d^Dq.

@@ -89,14 +89,8 @@ class Kernel {
   void density_terms(double r, double h_inv, double& W_out, double& dW_dh_out) const {
     const double q = r * h_inv;
     const double norm = sigma_ * pow_dim(h_inv);
-    int piece = 0;
-    if (q >= support_) {
-      W_out = 0.0;
-      dW_dh_out = 0.0;
-      return;
-    }
-    while (q >= knots_[piece + 1]) ++piece;
-    const double t = knots_[piece + 1] - q;
+    const int piece = piece_of(q);
+    const double t = piece_end_[piece] - q;
     const double wq = horner(w_[piece], t);
     const double dwq = horner(dw_[piece], t);
     W_out = norm * wq;
@@ -106,10 +100,9 @@ class Kernel {
   // dW/dr / r, the factor that turns a separation vector into ∇W; finite at r = 0.
   double gradient_factor(double r, double h_inv) const {
     const double q = r * h_inv;
-    if (q >= support_ || r == 0.0) return 0.0;
-    int piece = 0;
-    while (q >= knots_[piece + 1]) ++piece;
-    return sigma_ * pow_dim(h_inv) * h_inv * horner(dw_[piece], knots_[piece + 1] - q) / r;
+    if (r == 0.0) return 0.0;
+    const int piece = piece_of(q);
+    return sigma_ * pow_dim(h_inv) * h_inv * horner(dw_[piece], piece_end_[piece] - q) / r;
   }
 
   template <int D>
@@ -126,12 +119,19 @@ class Kernel {
     for (int k = degree_ - 1; k >= 0; --k) sum = sum * q + c[k];
     return sum;
   }
+  // Which piece q (>= 0) falls in, without a branch: neighbours fall on
+  // either side of a knot at random, so a branch would mispredict about half
+  // the time. q >= H gives the all-zero piece after the last one.
+  int piece_of(double q) const {
+    int piece = 0;
+    for (int k = 0; k < kMaxPieces; ++k) piece += q >= piece_start_[k];
+    return piece;
+  }
   // Inline: the pair loops call this twice per pair.
   double evaluate(double q, const std::vector<Coefficients>& pieces) const {
-    if (q < 0.0 || q >= support_) return 0.0;
-    int piece = 0;
-    while (q >= knots_[piece + 1]) ++piece;
-    return horner(pieces[piece], knots_[piece + 1] - q);
+    if (q < 0.0) return 0.0;
+    const int piece = piece_of(q);
+    return horner(pieces[piece], piece_end_[piece] - q);
   }
   double evaluate_left(double q, const std::vector<Coefficients>& pieces) const;
   double h_to_dim(double h) const {
@@ -146,6 +146,11 @@ class Kernel {
   double sigma_;
   double std_dev_;
   std::vector<double> knots_;
+  // For the branch-free lookup: piece k+1 starts at piece_start_[k] (+inf
+  // past the last piece; the support H starts the zero piece), and piece k
+  // ends at piece_end_[k]. The coefficient tables carry the zero piece last.
+  std::array<double, kMaxPieces> piece_start_{};
+  std::array<double, kMaxPieces + 1> piece_end_{};
   std::vector<Coefficients> w_, dw_, d2w_;
 };
 
