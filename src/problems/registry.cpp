@@ -11,12 +11,16 @@ namespace sph {
 ProblemGenerator shock_tube_generator();
 ProblemGenerator sound_wave_generator();
 ProblemGenerator uniform_box_generator();
+ProblemGenerator sedov_generator();
+ProblemGenerator noh_generator();
 
 const std::vector<ProblemGenerator>& problem_generators() {
   static const std::vector<ProblemGenerator> generators{
       shock_tube_generator(),
       sound_wave_generator(),
       uniform_box_generator(),
+      sedov_generator(),
+      noh_generator(),
   };
   return generators;
 }

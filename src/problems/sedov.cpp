@@ -1,0 +1,192 @@
+// Sedov–Taylor point blast (Sedov 1959; exact solution of Kamm & Timmes 2007,
+// analytic.hpp): energy E deposited at the centre of a uniform cold gas at
+// rest, in the periodic unit box [0, 1)^D (lower corner 0, as yt assumes).
+// The blast is at the box centre and the run must end while the shock is
+// well inside the box (R(t) < 0.4 or so), so periodicity never matters.
+//
+// The energy goes into the particles nearest the centre with kernel weights,
+//   u_i = u_0 + E W(r_i, h_blast) / Σ_j m_j W(r_j, h_blast),
+// so that Σ m_i (u_i - u_0) = E exactly; h_blast is the lattice h by default.
+// In 1D E counts both sides of the plane, as SedovTaylor does.
+//
+// compare() bins the density in shells of half a lattice spacing about the
+// centre and reports (i) the shock radius, measured as the radius where the
+// binned density, scanning outward from its peak, falls through half-way
+// between the peak and the ambient density (the middle of the smeared jump),
+// relative to SedovTaylor::shock_radius; (ii) the peak of the binned density
+// relative to the exact post-shock density; (iii) the particle-weighted L1
+// of the binned density against the exact profile at the shell centres, for
+// r < 1.2 R.
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "radial_bins.hpp"
+#include "sph/analytic.hpp"
+#include "sph/eos.hpp"
+#include "sph/kernel.hpp"
+#include "sph/problems.hpp"
+#include "sph/scene.hpp"
+
+namespace sph {
+
+namespace {
+
+struct Sedov {
+  static constexpr const char* name = "sedov";
+  static constexpr const char* description =
+      "Sedov-Taylor point blast at the centre of a periodic unit box (exact)";
+
+  static Schema keys() {
+    return {
+        positive_key("problem.energy", 1.0, "blast energy E (1D: both sides of the plane)"),
+        positive_key("problem.density", 1.0, "ambient density rho0"),
+        positive_key("problem.pressure", 1e-6, "ambient pressure (the exact solution takes 0)"),
+        positive_key(
+            "problem.blast_smoothing", 1.0,
+            "h of the energy-deposit kernel, in lattice smoothing lengths eta / resolution"),
+    };
+  }
+
+  static analytic::SedovTaylor exact(const Scene& s, int dimension) {
+    try {
+      return analytic::SedovTaylor(dimension, s.gamma, s.config.real("problem.energy"),
+                                   s.config.real("problem.density"));
+    } catch (const std::invalid_argument& e) {
+      throw ConfigError(s.source +
+                        ": no Sedov-Taylor solution for eos.gamma = " + std::to_string(s.gamma) +
+                        " in " + std::to_string(dimension) + "D (" + e.what() + ")");
+    }
+  }
+
+  template <int D>
+  static InitialState<D> generate(const Scene& s) {
+    if (s.eos != "ideal_gas")
+      throw ConfigError(s.source + ": the Sedov blast needs eos.name = \"ideal_gas\"");
+    exact(s, D);  // rejects a gamma without a solution before the run
+    const long per_axis = std::lround(s.resolution);
+    if (std::abs(per_axis - s.resolution) > 1e-9 || per_axis < 8)
+      throw ConfigError(s.source +
+                        ": problem.resolution must be a whole number >= 8 (particles "
+                        "per axis of the unit box)");
+    const double rho0 = s.config.real("problem.density");
+    const double energy = s.config.real("problem.energy");
+    const EquationOfState eos =
+        EquationOfState::from_name(s.eos, s.gamma, s.isothermal_sound_speed);
+    const double u0 = eos.internal_energy(rho0, s.config.real("problem.pressure"));
+    InitialState<D> out;
+    out.domain.lower.setZero();
+    out.domain.upper.setOnes();
+    Eigen::Matrix<int, D, 1> counts;
+    counts.setConstant(static_cast<int>(per_axis));
+    Particles<D>& p = out.particles;
+    const VecArray<D> lattice = regular_lattice<D>(out.domain.lower, out.domain.upper, counts);
+    p.resize(lattice.cols());
+    p.position = lattice;
+    const double spacing = 1.0 / s.resolution;
+    p.mass.setConstant(rho0 / static_cast<double>(p.size()));
+    for (Eigen::Index i = 0; i < p.size(); ++i) p.id[i] = i;
+    p.smoothing_length.setConstant(s.eta * spacing);
+    jitter_positions(p, out.domain, s.jitter, spacing, s.seed);
+
+    const Kernel kernel = Kernel::from_name(s.kernel_name, D);
+    const double h_blast = s.config.real("problem.blast_smoothing") * s.eta * spacing;
+    const Vec<D> centre = Vec<D>::Constant(0.5);
+    ScalarArray weight(p.size());
+    double norm = 0.0;
+    for (Eigen::Index i = 0; i < p.size(); ++i) {
+      weight[i] = kernel.W(radial::radius(out.domain, p, i, centre), h_blast);
+      norm += p.mass[i] * weight[i];
+    }
+    if (!(norm > 0.0))
+      throw ConfigError(s.source +
+                        ": no particle lies within the blast kernel; raise "
+                        "problem.blast_smoothing");
+    for (Eigen::Index i = 0; i < p.size(); ++i)
+      p.internal_energy[i] = u0 + energy * weight[i] / norm;
+    return out;
+  }
+
+  template <int D>
+  static Comparison compare(const Scene& s, const Particles<D>& p, const Domain<D>& domain,
+                            double time) {
+    const analytic::SedovTaylor sedov = exact(s, D);
+    const double rho0 = s.config.real("problem.density");
+    const double R = time > 0 ? sedov.shock_radius(time) : 0.0;
+    const double rho_shock = rho0 * (s.gamma + 1.0) / (s.gamma - 1.0);
+    const Vec<D> centre = 0.5 * (domain.lower + domain.upper);
+    const double r_max = 1.2 * R;
+    Comparison c;
+    const double nan = std::nan("");
+    double R_sph = nan, r_peak = nan, rho_peak = nan, l1 = nan, scale = nan;
+    long particles = 0;
+    if (R > 0.0) {
+      const radial::Bins bins = radial::bin_density(domain, p, centre, 0.5 / s.resolution, r_max);
+      std::size_t peak = 0;
+      rho_peak = -1.0;
+      double err = 0.0, sum = 0.0;
+      for (std::size_t b = 0; b < bins.count.size(); ++b) {
+        if (!bins.count[b]) continue;
+        const double mean = bins.mean(b);
+        if (mean > rho_peak) {
+          rho_peak = mean;
+          peak = b;
+        }
+        const double ex = sedov.sample(bins.centre(b), time).density;
+        err += bins.count[b] * std::abs(mean - ex);
+        sum += bins.count[b] * ex;
+        particles += bins.count[b];
+      }
+      if (particles > 0) {
+        r_peak = bins.centre(peak);
+        R_sph = radial::falling_crossing(bins, peak, 0.5 * (rho_peak + rho0));
+        l1 = err / particles;
+        scale = sum / particles;
+      }
+    }
+    std::ostringstream region;
+    region << particles << " particles with r < 1.2 R = " << r_max
+           << " (shells of half a spacing about the centre)";
+    c.region = region.str();
+    c.metrics.push_back(
+        {"shock_radius", R_sph, "radius where the binned density falls through (peak + rho0) / 2"});
+    c.metrics.push_back({"shock_radius_exact", R, "SedovTaylor::shock_radius(t)"});
+    c.metrics.push_back({"shock_radius_error", (R_sph - R) / R, "(shock_radius - exact) / exact"});
+    c.metrics.push_back(
+        {"peak_radius_error", (r_peak - R) / R, "(radius of the densest shell - R) / R"});
+    c.metrics.push_back({"peak_density_relative", rho_peak / rho_shock,
+                         "densest shell / exact post-shock density (gamma+1)/(gamma-1) rho0"});
+    c.metrics.push_back({"L1_density", l1, "particle-weighted mean |binned density - exact|"});
+    c.metrics.push_back(
+        {"L1_density_relative", l1 / scale, "L1_density / particle-weighted mean exact density"});
+    return c;
+  }
+
+  static ExactProfile profile(const Scene& s, double time, int samples) {
+    const analytic::SedovTaylor sedov = exact(s, s.dimension);
+    const double rho0 = s.config.real("problem.density");
+    const double P0 = s.config.real("problem.pressure");
+    const double R = time > 0 ? sedov.shock_radius(time) : 0.0;
+    ExactProfile out{"r", {"density", "velocity", "pressure", "internal_energy"}, {}};
+    for (int k = 0; k < samples; ++k) {
+      const double r = 0.5 * (k + 0.5) / samples;  // to the middle of a box face
+      analytic::GasState e = sedov.sample(r, time);
+      if (r > R) e = {rho0, 0.0, P0};
+      // u = P / ((gamma-1) rho) diverges at the centre, where rho -> 0 and P
+      // stays finite; left out (NaN, not drawn) where rho < 5% of rho0 so that
+      // a plot's scale is set by the shell, not by the singularity.
+      const double u =
+          e.density > 0.05 * rho0 ? e.pressure / ((s.gamma - 1.0) * e.density) : std::nan("");
+      out.rows.push_back({r, e.density, e.velocity, e.pressure, u});
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+ProblemGenerator sedov_generator() {
+  return make_generator<Sedov>();
+}
+
+}  // namespace sph
