@@ -176,8 +176,20 @@ struct ShockTube {
     const double x0 = t.interface;
     const double mirror_left = -x0 - exact.leftmost_speed() * time;
     const double mirror_right = 2.0 * t.length - x0 - exact.rightmost_speed() * time;
-    const double lo = mirror_left > 0.0 ? mirror_left + margin : 0.0;
-    const double hi = mirror_right < t.length ? mirror_right - margin : t.length;
+    double lo = mirror_left > 0.0 ? mirror_left + margin : 0.0;
+    double hi = mirror_right < t.length ? mirror_right - margin : t.length;
+    // Moving states collide with (or leave) their mirror images at x = 0 and
+    // x = L, which then act as walls: keep out of what those waves reached.
+    if (t.left.velocity != 0.0) {
+      const analytic::RiemannSolver end({t.left.density, -t.left.velocity, t.left.pressure},
+                                        t.left, s.gamma);
+      lo = std::max(lo, end.rightmost_speed() * time + margin);
+    }
+    if (t.right.velocity != 0.0) {
+      const analytic::RiemannSolver end(t.right, {t.right.density, -t.right.velocity,
+                                                  t.right.pressure}, s.gamma);
+      hi = std::min(hi, t.length + end.leftmost_speed() * time - margin);
+    }
     double err[3] = {0, 0, 0}, scale[3] = {0, 0, 0};
     long count = 0;
     for (Eigen::Index i = 0; i < p.size(); ++i) {
