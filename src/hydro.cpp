@@ -20,6 +20,9 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                 const NeighbourList& list, const PairEffectInputs& inputs) {
   const Eigen::Index n = p.size();
   const double beta = inputs.beta;
+  // Time-step signal speed: at least the viscosity's own (β/2 per unit of
+  // approach speed), and never less than Phantom's c + 2|w|.
+  const double approach_factor = std::max(2.0, 0.5 * beta);
   const double alpha_u = inputs.alpha_u;
   const ScalarArray* alpha = inputs.alpha;
   // Per-particle factors computed once, not once per pair: 1/h and
@@ -67,7 +70,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       du += mj * Ai * Fi * vdotr;
       const double w = vdotr * r_inv;
       const double approach = w < 0.0 ? -w : 0.0;
-      vsig_max = std::max(vsig_max, 0.5 * (ci + cj) + 2.0 * approach);
+      vsig_max = std::max(vsig_max, 0.5 * (ci + cj) + approach_factor * approach);
       if constexpr (Viscosity || Conductivity) {
         const double F_mean = 0.5 * (Fi + Fj);
         const double rho_mean = 0.5 * (rhoi + rhoj);

@@ -107,6 +107,11 @@ RunResult run(const Scene& scene, const RunOptions& options) {
                         std::to_string(snapshot_dimension(*options.restart)) +
                         "D snapshot but the scene is " + std::to_string(D) + "D");
     Snapshot<D> snap = read_snapshot<D>(*options.restart);
+    for (const auto& [name, value] : snap.info.run_summary)
+      if (name == "diagnostic_mid_step" && value != 0.0)
+        throw ConfigError(options.restart->string() +
+                          " is a diagnostic snapshot of a failed run, written part-way through "
+                          "a step: restart from the last snapshot_NNNN.h5 instead");
     state.particles = std::move(snap.particles);
     state.domain = snap.domain;
     time = snap.info.time;
@@ -125,7 +130,15 @@ RunResult run(const Scene& scene, const RunOptions& options) {
                                                   scene.isothermal_sound_speed),
                        scene.effects);
   auto integrator = make_integrator<D>(scene, rhs);
-  prepare_output_directory(options.out_dir, options.overwrite);
+  // Continuing a run in its own folder keeps what came before the restart
+  // point (with --overwrite, which replaces the later outputs).
+  std::optional<int> keep_through;
+  if (options.restart && fs::exists(options.out_dir) &&
+      fs::equivalent(fs::absolute(*options.restart).parent_path(), options.out_dir)) {
+    const std::string stem = options.restart->stem().string();
+    if (stem.rfind("snapshot_", 0) == 0) keep_through = std::stoi(stem.substr(9));
+  }
+  prepare_output_directory(options.out_dir, options.overwrite, keep_through);
 
   Particles<D>& p = state.particles;
   RunResult result;
@@ -135,10 +148,15 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     scene_file << "# Resolved scene '" << scene.name << "' (defaults filled in), from "
                << scene.source << "\n"
                << scene.config.to_toml() << "\n";
+    if (!scene_file.flush())
+      throw std::runtime_error("cannot write " + (options.out_dir / "scene.toml").string());
   }
-  std::ofstream stats(options.out_dir / "statistics.csv");
-  stats << "time,step,dt,mass,momentum_x,momentum_y,momentum_z,kinetic_energy,thermal_energy,"
-           "total_energy,wall_seconds\n";
+  const bool append = keep_through && fs::exists(options.out_dir / "statistics.csv");
+  std::ofstream stats(options.out_dir / "statistics.csv", append ? std::ios::app : std::ios::out);
+  if (!stats) throw std::runtime_error("cannot write " + (options.out_dir / "statistics.csv").string());
+  if (!append)
+    stats << "time,step,dt,mass,momentum_x,momentum_y,momentum_z,kinetic_energy,thermal_energy,"
+             "total_energy,wall_seconds\n";
   stats << std::setprecision(17);
   auto write_statistics = [&](double dt) {
     const Totals t = compute_totals(p, scene.effects);
@@ -185,11 +203,11 @@ RunResult run(const Scene& scene, const RunOptions& options) {
               << " at step " << step << ", time " << time;
           throw StateError(out.str());
         }
-        if (step >= scene.max_steps) {
+        if (step % scene.statistics_every == 0 || time >= t_stop) write_statistics(dt);
+        if (step >= scene.max_steps && time < scene.t_end) {
           throw StateError("time.max_steps = " + std::to_string(scene.max_steps) +
                            " reached at time " + std::to_string(time) + " before time.end");
         }
-        if (step % scene.statistics_every == 0 || time >= t_stop) write_statistics(dt);
         progress.update(step, time, scene.t_end, dt, result.particles, elapsed());
       }
       ++next_output;
@@ -211,7 +229,12 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     progress.finish();
     stats.flush();
     try {
-      snapshot(options.out_dir / "failure.h5");
+      // The state may be part-way through a step (positions drifted,
+      // velocities predicted): mark it so that --restart refuses it.
+      SnapshotInfo info = make_info<D>(scene, kernel, time, step);
+      info.run_summary = integrator->counters();
+      info.run_summary.emplace_back("diagnostic_mid_step", 1.0);
+      write_snapshot<D>(options.out_dir / "failure.h5", p, state.domain, info);
       std::cerr << "wrote diagnostic snapshot " << (options.out_dir / "failure.h5").string()
                 << "\n";
     } catch (const std::exception& e) {
@@ -250,12 +273,16 @@ RunResult run(const Scene& scene, const RunOptions& options) {
       summary << (k ? ", " : "") << "\"" << result.comparison->metrics[k].name
               << "\": " << json_number(result.comparison->metrics[k].value);
   summary << "}\n}\n";
+  if (!summary.flush() || !stats.flush())
+    throw std::runtime_error("cannot write summary.json or statistics.csv in " +
+                             options.out_dir.string());
   return result;
 }
 
 }  // namespace
 
-void prepare_output_directory(const fs::path& out_dir, bool overwrite) {
+void prepare_output_directory(const fs::path& out_dir, bool overwrite,
+                              std::optional<int> keep_through) {
   if (fs::exists(out_dir)) {
     if (!fs::is_directory(out_dir))
       throw ConfigError("output path " + out_dir.string() + " exists and is not a folder");
@@ -263,10 +290,19 @@ void prepare_output_directory(const fs::path& out_dir, bool overwrite) {
     if (!empty && !overwrite)
       throw ConfigError("output folder " + out_dir.string() +
                         " already exists and is not empty; pass --overwrite to replace its "
-                        "results, or choose another --out");
+                        "results" +
+                        (keep_through ? std::string(" after the restart snapshot") : "") +
+                        ", or choose another --out");
     if (!empty)
-      for (const auto& entry : fs::directory_iterator(out_dir))
-        if (entry.is_regular_file() && is_own_output(entry.path())) fs::remove(entry.path());
+      for (const auto& entry : fs::directory_iterator(out_dir)) {
+        if (!entry.is_regular_file() || !is_own_output(entry.path())) continue;
+        const std::string name = entry.path().filename().string();
+        if (keep_through && (name == "statistics.csv" || name == "scene.toml")) continue;
+        if (keep_through && name.rfind("snapshot_", 0) == 0 &&
+            std::stoi(name.substr(9)) <= *keep_through)
+          continue;
+        fs::remove(entry.path());
+      }
   }
   fs::create_directories(out_dir);
 }

@@ -36,8 +36,11 @@ struct RunResult {
 };
 
 // Prepares `out_dir`: refuses an existing non-empty folder unless overwrite,
-// in which case only this program's own outputs in it are removed.
-void prepare_output_directory(const std::filesystem::path& out_dir, bool overwrite);
+// in which case only this program's own outputs in it are removed — except,
+// when a run continues in its own folder from snapshot number keep_through,
+// the snapshots up to it, statistics.csv (appended to) and scene.toml.
+void prepare_output_directory(const std::filesystem::path& out_dir, bool overwrite,
+                              std::optional<int> keep_through = std::nullopt);
 
 // Dispatches on scene.dimension.
 RunResult run_scene(const Scene& scene, const RunOptions& options);

@@ -176,8 +176,10 @@ struct ShockTube {
     const double x0 = t.interface;
     const double mirror_left = -x0 - exact.leftmost_speed() * time;
     const double mirror_right = 2.0 * t.length - x0 - exact.rightmost_speed() * time;
-    double lo = mirror_left > 0.0 ? mirror_left + margin : 0.0;
-    double hi = mirror_right < t.length ? mirror_right - margin : t.length;
+    // A front just outside [0, L] still smooths into it: the margin applies
+    // whenever it is within reach.
+    double lo = mirror_left + margin > 0.0 ? mirror_left + margin : 0.0;
+    double hi = mirror_right - margin < t.length ? mirror_right - margin : t.length;
     // Moving states collide with (or leave) their mirror images at x = 0 and
     // x = L, which then act as walls: keep out of what those waves reached.
     if (t.left.velocity != 0.0) {

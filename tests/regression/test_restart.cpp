@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include "../support/scene_runner.hpp"
+#include <fstream>
+
+#include "sph/right_hand_side.hpp"
 #include "sph/snapshot.hpp"
 
 namespace {
@@ -53,6 +56,44 @@ TEST(Restart, RefusesASnapshotOfAnotherDimension) {
   const Scene two_d = named_scene("sod", {"problem.dimension=2", "problem.resolution=48"});
   EXPECT_THROW(run_in(two_d, second.path(), r.snapshots.back()), ConfigError);
   EXPECT_FALSE(std::filesystem::exists(second.path()));
+}
+
+}  // namespace
+
+namespace {
+
+using namespace sph;
+using namespace sph::testing_support;
+
+TEST(Restart, InItsOwnFolderKeepsTheEarlierOutputs) {
+  const Scene scene = named_scene("sod", {"problem.resolution=80", "time.end=0.04",
+                                          "output.every=0.01"});
+  TempFolder out("restart_in_place");
+  const RunResult first = run_in(scene, out.path());
+  ASSERT_EQ(first.snapshots.size(), 5u);
+  const auto rows = [&] {
+    std::ifstream in(out.path() / "statistics.csv");
+    int n = 0;
+    for (std::string line; std::getline(in, line);) ++n;
+    return n;
+  };
+  const int rows_before = rows();
+  // Continue from snapshot 2 in the same folder (run_in passes --overwrite).
+  const RunResult second = run_in(scene, out.path(), out.path() / "snapshot_0002.h5");
+  EXPECT_TRUE(std::filesystem::exists(out.path() / "snapshot_0001.h5"));
+  EXPECT_TRUE(std::filesystem::exists(out.path() / "snapshot_0002.h5"));
+  EXPECT_TRUE(std::filesystem::exists(out.path() / "snapshot_0004.h5"));
+  EXPECT_GT(rows(), rows_before);  // appended, not truncated
+  EXPECT_EQ(second.snapshots.back().filename(), "snapshot_0004.h5");
+}
+
+TEST(Restart, RefusesTheDiagnosticSnapshotOfAFailedRun) {
+  const Scene failing = named_scene("sod", {"problem.resolution=80", "time.dt_floor=0.01"});
+  TempFolder out("restart_failure"), again("restart_failure_again");
+  EXPECT_THROW(run_in(failing, out.path()), StateError);
+  ASSERT_TRUE(std::filesystem::exists(out.path() / "failure.h5"));
+  const Scene scene = named_scene("sod", {"problem.resolution=80"});
+  EXPECT_THROW(run_in(scene, again.path(), out.path() / "failure.h5"), ConfigError);
 }
 
 }  // namespace
