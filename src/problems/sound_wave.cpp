@@ -34,13 +34,22 @@ struct SoundWave {
     return std::sqrt(s.gamma * s.config.real("problem.pressure") / s.config.real("problem.density"));
   }
 
+  // The wave's parameters, read once for set-up, comparison and profile.
+  struct Wave {
+    double rho0, amplitude, k, c;
+    explicit Wave(const Scene& s)
+        : rho0(s.config.real("problem.density")),
+          amplitude(s.config.real("problem.amplitude")),
+          k(2.0 * std::numbers::pi * static_cast<double>(s.config.integer("problem.wavelengths"))),
+          c(sound_speed(s)) {}
+    double phase(double x, double t) const { return std::sin(k * (x - c * t)); }
+  };
+
   template <int D>
   static InitialState<D> generate(const Scene& s) {
-    const double rho0 = s.config.real("problem.density");
+    const Wave wave(s);
+    const double rho0 = wave.rho0, A = wave.amplitude, k = wave.k, c = wave.c;
     const double P0 = s.config.real("problem.pressure");
-    const double A = s.config.real("problem.amplitude");
-    const double k = 2.0 * std::numbers::pi * static_cast<double>(s.config.integer("problem.wavelengths"));
-    const double c = sound_speed(s);
     const long per_axis = std::lround(s.resolution);
     if (std::abs(per_axis - s.resolution) > 1e-9 || per_axis < 4)
       throw ConfigError(s.source + ": problem.resolution must be a whole number >= 4 for the unit box");
@@ -75,13 +84,11 @@ struct SoundWave {
 
   template <int D>
   static Comparison compare(const Scene& s, const Particles<D>& p, const Domain<D>&, double time) {
-    const double rho0 = s.config.real("problem.density");
-    const double A = s.config.real("problem.amplitude");
-    const double k = 2.0 * std::numbers::pi * static_cast<double>(s.config.integer("problem.wavelengths"));
-    const double c = sound_speed(s);
+    const Wave wave(s);
+    const double rho0 = wave.rho0, A = wave.amplitude, c = wave.c;
     double err_rho = 0, err_v = 0;
     for (Eigen::Index i = 0; i < p.size(); ++i) {
-      const double phase = std::sin(k * (p.position(0, i) - c * time));
+      const double phase = wave.phase(p.position(0, i), time);
       err_rho += std::abs(p.density[i] - rho0 * (1.0 + A * phase));
       err_v += std::abs(p.velocity(0, i) - c * A * phase);
     }
@@ -96,15 +103,12 @@ struct SoundWave {
   }
 
   static ExactProfile profile(const Scene& s, double time, int samples) {
-    const double rho0 = s.config.real("problem.density");
-    const double A = s.config.real("problem.amplitude");
-    const double k = 2.0 * std::numbers::pi * static_cast<double>(s.config.integer("problem.wavelengths"));
-    const double c = sound_speed(s);
+    const Wave wave(s);
     ExactProfile out{"x", {"density", "velocity"}, {}};
     for (int j = 0; j < samples; ++j) {
       const double x = (j + 0.5) / samples;
-      const double phase = std::sin(k * (x - c * time));
-      out.rows.push_back({x, rho0 * (1.0 + A * phase), c * A * phase});
+      const double phase = wave.phase(x, time);
+      out.rows.push_back({x, wave.rho0 * (1.0 + wave.amplitude * phase), wave.c * wave.amplitude * phase});
     }
     return out;
   }
