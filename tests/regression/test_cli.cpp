@@ -2,6 +2,8 @@
 // a fresh temporary folder per test, stdout, stderr and the exit status.
 // Runs are tiny (resolution 80, t = 0.01: 90 particles, a few steps).
 #include <gtest/gtest.h>
+
+#include "../support/messages.hpp"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,13 +24,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
+using sph::testing_support::contains;
+
 const std::string kBinary = SPH_BINARY;
 const std::string kTinyRun = "--set time.end=0.01 --set problem.resolution=80";
 
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "'" << part << "' is not in: " << text;
-}
 
 std::string read_file(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);

@@ -2,6 +2,8 @@
 // text typed in each test, and the messages a user would read.
 #include <gtest/gtest.h>
 
+#include "../support/messages.hpp"
+
 #include <limits>
 #include <string>
 #include <vector>
@@ -9,6 +11,9 @@
 #include "sph/config.hpp"
 
 namespace {
+
+using sph::testing_support::config_error_of;
+using sph::testing_support::contains;
 
 using sph::Config;
 using sph::ConfigError;
@@ -30,30 +35,15 @@ sph::Schema test_schema() {
   };
 }
 
-// The message of the ConfigError that `f` throws; fails the test if none.
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected a ConfigError";
-  return "";
-}
 
 std::string load_error(const std::string& text, const std::string& name = "scene.toml") {
-  return error_of([&] { Config(sph::parse_toml(text, name), test_schema(), name); });
+  return config_error_of([&] { Config(sph::parse_toml(text, name), test_schema(), name); });
 }
 
 Config load(const std::string& text) {
   return Config(sph::parse_toml(text, "scene.toml"), test_schema(), "scene.toml");
 }
 
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "'" << part << "' is not in: " << text;
-}
 
 TEST(Config, FillsDefaultsAndKeepsGivenValues) {
   const Config c = load("[problem]\ngenerator = \"sound_wave\"\n[kernel]\neta = 1.5\n");
@@ -179,7 +169,7 @@ TEST(Config, MissingRequiredKeyIsNamedWithItsDescription) {
 }
 
 TEST(Config, SyntaxErrorGivesFileLineAndColumn) {
-  const std::string message = error_of([] {
+  const std::string message = config_error_of([] {
     sph::parse_toml("[problem]\ngenerator = \"sound_wave\"\n[kernel]\neta = = 3\n", "bad.toml");
   });
   EXPECT_TRUE(contains(message, "bad.toml:4:7"));
@@ -188,7 +178,7 @@ TEST(Config, SyntaxErrorGivesFileLineAndColumn) {
 
 TEST(Config, MissingFileIsNamed) {
   const std::string message =
-      error_of([] { sph::parse_toml_file("/nonexistent/folder/scene.toml"); });
+      config_error_of([] { sph::parse_toml_file("/nonexistent/folder/scene.toml"); });
   EXPECT_TRUE(contains(message, "/nonexistent/folder/scene.toml"));
 }
 
@@ -201,7 +191,7 @@ class Override : public ::testing::Test {
     return Config(document, schema, "scene.toml");
   }
   std::string error(const std::string& assignment) {
-    return error_of([&] { sph::apply_override(document, assignment, schema); });
+    return config_error_of([&] { sph::apply_override(document, assignment, schema); });
   }
 };
 

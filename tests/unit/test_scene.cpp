@@ -4,6 +4,8 @@
 // the one file read is problems/sod.toml.
 #include <gtest/gtest.h>
 
+#include "../support/messages.hpp"
+
 #include <algorithm>
 #include <string>
 #include <vector>
@@ -13,31 +15,20 @@
 
 namespace {
 
+using sph::testing_support::config_error_of;
+using sph::testing_support::contains;
+
 using sph::ConfigError;
 using sph::Scene;
 
-::testing::AssertionResult contains(const std::string& text, const std::string& part) {
-  if (text.find(part) != std::string::npos) return ::testing::AssertionSuccess();
-  return ::testing::AssertionFailure() << "'" << part << "' is not in: " << text;
-}
 
-template <class F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const ConfigError& e) {
-    return e.what();
-  }
-  ADD_FAILURE() << "expected a ConfigError";
-  return "";
-}
 
 Scene load(const std::string& text, const std::vector<std::string>& overrides = {}) {
   return sph::load_scene_text(text, "test", "test.toml", overrides);
 }
 
 std::string load_error(const std::string& text, const std::vector<std::string>& overrides = {}) {
-  return error_of([&] { load(text, overrides); });
+  return config_error_of([&] { load(text, overrides); });
 }
 
 // A small 1D Sod tube with no effects: 90 particles at resolution 80.
@@ -78,7 +69,7 @@ TEST(Scene, SodLoadsWithItsValuesAndDefaults) {
 
 TEST(Scene, FindsScenesByNameAndSuggestsCloseNames) {
   EXPECT_EQ(sph::find_scene_file("sod").filename(), "sod.toml");
-  const std::string message = error_of([] { sph::find_scene_file("sodd"); });
+  const std::string message = config_error_of([] { sph::find_scene_file("sodd"); });
   EXPECT_TRUE(contains(message, "no scene 'sodd'"));
   EXPECT_TRUE(contains(message, "did you mean 'sod'"));
 }
@@ -336,7 +327,7 @@ TEST(ShockTube, ResolutionThatGivesExactEqualMassDensitiesIsAccepted) {
 
 TEST(ShockTube, ResolutionThatCannotGiveExactDensitiesSaysWhatWouldWork) {
   const Scene s = load(kTube, {"problem.resolution=100"});
-  const std::string message = error_of([&] { sph::generate_initial_state<1>(s); });
+  const std::string message = config_error_of([&] { sph::generate_initial_state<1>(s); });
   EXPECT_TRUE(contains(message, "problem.resolution = 100"));
   EXPECT_TRUE(contains(message, "12.5"));  // 100 / 8 right-state particles
   EXPECT_TRUE(contains(message, "whole"));
