@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "sph/integrate.hpp"
+#include "sph/json.hpp"
 #include "sph/snapshot.hpp"
 
 namespace sph {
@@ -85,12 +86,6 @@ SnapshotInfo make_info(const Scene& scene, const Kernel& kernel, double time, st
   return info;
 }
 
-std::string json_number(double x) {
-  if (!std::isfinite(x)) return "null";
-  std::ostringstream out;
-  out << std::setprecision(17) << x;
-  return out.str();
-}
 
 template <int D>
 RunResult run(const Scene& scene, const RunOptions& options) {
@@ -254,24 +249,24 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   result.comparison = compare_with_exact<D>(scene, p, state.domain, time);
 
   std::ofstream summary(options.out_dir / "summary.json");
-  summary << "{\n  \"scene\": \"" << scene.name << "\",\n  \"dimension\": " << D
+  summary << "{\n  \"scene\": " << json_string(scene.name) << ",\n  \"dimension\": " << D
           << ",\n  \"particles\": " << result.particles << ",\n  \"resolution\": "
-          << json_number(scene.resolution) << ",\n  \"kernel\": \"" << scene.kernel_name
-          << "\",\n  \"eta\": " << json_number(scene.eta) << ",\n  \"integrator\": \""
-          << scene.integrator << "\",\n  \"method\": \"" << scene.method
-          << "\",\n  \"rtol\": " << json_number(scene.rtol) << ",\n  \"end_time\": "
+          << json_number(scene.resolution) << ",\n  \"kernel\": " << json_string(scene.kernel_name)
+          << ",\n  \"eta\": " << json_number(scene.eta) << ",\n  \"integrator\": "
+          << json_string(scene.integrator) << ",\n  \"method\": " << json_string(scene.method)
+          << ",\n  \"rtol\": " << json_number(scene.rtol) << ",\n  \"end_time\": "
           << json_number(time) << ",\n  \"steps\": " << step << ",\n  \"wall_seconds\": "
           << json_number(result.wall_seconds) << ",\n  \"energy_error\": "
           << json_number(result.energy_error) << ",\n  \"momentum_error\": "
           << json_number(result.momentum_error) << ",\n  \"counters\": {";
   for (std::size_t k = 0; k < result.counters.size(); ++k)
-    summary << (k ? ", " : "") << "\"" << result.counters[k].first
-            << "\": " << json_number(result.counters[k].second);
+    summary << (k ? ", " : "") << json_string(result.counters[k].first)
+            << ": " << json_number(result.counters[k].second);
   summary << "},\n  \"errors\": {";
   if (result.comparison)
     for (std::size_t k = 0; k < result.comparison->metrics.size(); ++k)
-      summary << (k ? ", " : "") << "\"" << result.comparison->metrics[k].name
-              << "\": " << json_number(result.comparison->metrics[k].value);
+      summary << (k ? ", " : "") << json_string(result.comparison->metrics[k].name)
+              << ": " << json_number(result.comparison->metrics[k].value);
   summary << "}\n}\n";
   if (!summary.flush() || !stats.flush())
     throw std::runtime_error("cannot write summary.json or statistics.csv in " +

@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "sph/config.hpp"
+#include "sph/json.hpp"
 #include "sph/kernel.hpp"
 #include "sph/problems.hpp"
 #include "sph/scene.hpp"
@@ -20,21 +21,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string json_number(double x) {
-  if (!std::isfinite(x)) return "null";
-  std::ostringstream out;
-  out << std::setprecision(17) << x;
-  return out.str();
-}
-
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') out += '\\';
-    out += c;
-  }
-  return out + "\"";
-}
+using sph::json_number;
+using sph::json_string;
 
 int command_kernels(const std::string& format, double eta) {
   if (format == "json") {
