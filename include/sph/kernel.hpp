@@ -75,14 +75,14 @@ class Kernel {
   double dw_dq_left(double q) const { return evaluate_left(q, dw_); }
   double d2w_dq2_left(double q) const { return evaluate_left(q, d2w_); }
 
-  double W(double r, double h) const { return sigma_ / h_to_dim(h) * w(r / h); }
+  double W(double r, double h) const { return sigma_ / pow_dim(h) * w(r / h); }
   double dW_dr(double r, double h) const {
-    return sigma_ / (h_to_dim(h) * h) * dw_dq(r / h);
+    return sigma_ / (pow_dim(h) * h) * dw_dq(r / h);
   }
   // ∂W/∂h at fixed r: -sigma/h^(D+1) (D w + q w').
   double dW_dh(double r, double h) const {
     const double q = r / h;
-    return -sigma_ / (h_to_dim(h) * h) * (dimension_ * w(q) + q * dw_dq(q));
+    return -sigma_ / (pow_dim(h) * h) * (dimension_ * w(q) + q * dw_dq(q));
   }
 
   // What the density loop needs, from one piece lookup: W and dW/dh.
@@ -134,10 +134,9 @@ class Kernel {
     return horner(pieces[piece], piece_end_[piece] - q);
   }
   double evaluate_left(double q, const std::vector<Coefficients>& pieces) const;
-  double h_to_dim(double h) const {
+  double pow_dim(double h) const {
     return dimension_ == 1 ? h : (dimension_ == 2 ? h * h : h * h * h);
   }
-  double pow_dim(double x) const { return h_to_dim(x); }
 
   std::string name_;
   int dimension_;
