@@ -49,6 +49,24 @@ target_link_libraries(sphlib PUBLIC Eigen3::Eigen ${HDF5_C_LIBRARIES} SUNDIALS::
 target_compile_definitions(sphlib PUBLIC SPH_VERSION="${PROJECT_VERSION}"
                                          SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
+# Provenance (include/sph/provenance.hpp): the git revision is read at every
+# build, the compiler flags at configure time.
+set(SPH_GIT_REVISION_SOURCE ${CMAKE_BINARY_DIR}/generated/git_revision.cpp)
+add_custom_target(sph_git_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${SPH_GIT_REVISION_SOURCE}
+          -P ${CMAKE_SOURCE_DIR}/cmake/git_revision.cmake
+  BYPRODUCTS ${SPH_GIT_REVISION_SOURCE}
+  COMMENT "Reading the git revision")
+target_sources(sphlib PRIVATE ${SPH_GIT_REVISION_SOURCE})
+add_dependencies(sphlib sph_git_revision)
+string(TOUPPER "${CMAKE_BUILD_TYPE}" SPH_BUILD_TYPE_UPPER)
+get_directory_property(SPH_COMPILE_OPTIONS COMPILE_OPTIONS)
+list(JOIN SPH_COMPILE_OPTIONS " " SPH_COMPILE_OPTIONS_TEXT)
+string(STRIP "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${SPH_BUILD_TYPE_UPPER}} ${SPH_COMPILE_OPTIONS_TEXT} -std=c++${CMAKE_CXX_STANDARD}"
+       SPH_CXX_FLAGS_TEXT)
+set_source_files_properties(${CMAKE_SOURCE_DIR}/src/provenance.cpp PROPERTIES COMPILE_DEFINITIONS
+  "SPH_BUILD_TYPE=\"${CMAKE_BUILD_TYPE}\";SPH_CXX_FLAGS=\"${SPH_CXX_FLAGS_TEXT}\"")
+
 file(GLOB SPH_APP_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/app/*.cpp)
 add_executable(sph ${SPH_APP_SOURCES})
 target_link_libraries(sph PRIVATE sphlib CLI11::CLI11)

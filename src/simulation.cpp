@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +13,7 @@
 
 #include "sph/integrate.hpp"
 #include "sph/json.hpp"
+#include "sph/provenance.hpp"
 #include "sph/snapshot.hpp"
 
 namespace sph {
@@ -22,11 +24,29 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+constexpr const char* kSeriesName = "snapshots.xmf";  // the run's XDMF time series
+
 bool is_own_output(const fs::path& p) {
   const std::string name = p.filename().string();
-  return (name.rfind("snapshot_", 0) == 0 && p.extension() == ".h5") ||
+  return (name.rfind("snapshot_", 0) == 0 && (p.extension() == ".h5" || p.extension() == ".xmf")) ||
          name == "statistics.csv" || name == "summary.json" || name == "scene.toml" ||
-         name == "failure.h5" || name.rfind(".snapshot_", 0) == 0;
+         name == "failure.h5" || name == "failure.xmf" || name == kSeriesName ||
+         name.rfind(".snapshot_", 0) == 0 || name.rfind(".failure.", 0) == 0 ||
+         name.rfind("." + std::string(kSeriesName), 0) == 0;
+}
+
+// Every snapshot_NNNN.h5 in the folder, in order: after a restart in the
+// run's own folder the series still starts at the beginning of the run.
+std::vector<fs::path> snapshots_in(const fs::path& folder) {
+  std::vector<fs::path> found;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    const std::string name = entry.path().filename().string();
+    if (entry.is_regular_file() && name.rfind("snapshot_", 0) == 0 &&
+        entry.path().extension() == ".h5")
+      found.push_back(entry.path());
+  }
+  std::sort(found.begin(), found.end());
+  return found;
 }
 
 std::string snapshot_name(int index) {
@@ -81,6 +101,7 @@ SnapshotInfo make_info(const Scene& scene, const Kernel& kernel, double time, st
   info.parameters = scene.config.flattened();
   info.kernel_name = kernel.name();
   info.kernel_support = kernel.support();
+  info.kernel_standard_deviation = kernel.standard_deviation();
   info.eta = scene.eta;
   info.gamma = scene.gamma;
   return info;
@@ -90,6 +111,7 @@ SnapshotInfo make_info(const Scene& scene, const Kernel& kernel, double time, st
 template <int D>
 RunResult run(const Scene& scene, const RunOptions& options) {
   const auto wall_start = Clock::now();
+  provenance();  // fixes the start time recorded in every output
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - wall_start).count(); };
 
   // Everything that can fail on input is checked before anything is written.
@@ -164,6 +186,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     info.run_summary = integrator->counters();
     info.run_summary.emplace_back("wall_seconds", elapsed());
     write_snapshot<D>(path, p, state.domain, info);
+    write_xdmf_series(options.out_dir / kSeriesName, snapshots_in(options.out_dir));
     return path;
   };
 
@@ -267,6 +290,11 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     for (std::size_t k = 0; k < result.comparison->metrics.size(); ++k)
       summary << (k ? ", " : "") << json_string(result.comparison->metrics[k].name)
               << ": " << json_number(result.comparison->metrics[k].value);
+  summary << "},\n  \"provenance\": {";
+  const auto entries = provenance().entries();
+  for (std::size_t k = 0; k < entries.size(); ++k)
+    summary << (k ? ", " : "") << json_string(entries[k].first) << ": "
+            << json_string(entries[k].second);
   summary << "}\n}\n";
   if (!summary.flush() || !stats.flush())
     throw std::runtime_error("cannot write summary.json or statistics.csv in " +

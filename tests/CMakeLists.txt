@@ -8,7 +8,8 @@ foreach(kind unit regression stability)
     target_link_libraries(test_${kind} PRIVATE sphlib GTest::gtest GTest::gtest_main)
     target_compile_definitions(test_${kind} PRIVATE
       SPH_BINARY="$<TARGET_FILE:sph>"
-      SPH_PYTHON_TOOLS="${CMAKE_SOURCE_DIR}/tools")
+      SPH_PYTHON_TOOLS="${CMAKE_SOURCE_DIR}/tools"
+      SPH_PYTHON_TESTS="${CMAKE_SOURCE_DIR}/tests/python")
     add_dependencies(test_${kind} sph)
     gtest_discover_tests(test_${kind} PROPERTIES LABELS ${kind} DISCOVERY_TIMEOUT 60
                          WORKING_DIRECTORY ${CMAKE_BINARY_DIR})

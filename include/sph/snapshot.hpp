@@ -6,14 +6,23 @@
 // Layout (see shared/FIELD-NOTES.md for what yt 4.1 needs):
 //   Header        BoxSize, BoxLower, BoxUpper (double[3]), Boundary (int[3],
 //                 0 periodic / 1 open), Dimension, Time, Step, NumPart_*,
-//                 MassTable, NumFilesPerSnapshot, Code = "SWIFT", Scene
-//   Units, RuntimePars, Policy, HydroScheme, SubgridScheme, Parameters, RunSummary
+//                 MassTable, NumFilesPerSnapshot, Code = "SWIFT", Scene, ...
+//   Units         the five base units (all 1), nothing else (swiftsimio)
+//   Code          provenance (provenance.hpp), with SWIFT's names where it has them
+//   RuntimePars, Policy, HydroScheme, SubgridScheme, Parameters, RunSummary
 //   PartType0     one dataset per field of the field table in snapshot.cpp;
 //                 vectors are N×3, zero-padded in 1D and 2D. SWIFT's current
 //                 (plural) names are the datasets; yt 4.1's singular names
-//                 are soft links to them.
-// SmoothingLengths holds our h (support radius H·h), not SWIFT's h or
-// GADGET's H; HydroScheme states H so a reader can convert.
+//                 are soft links to them. Each dataset carries SWIFT's unit
+//                 attributes (U_L exponent, ..., conversion factors).
+// Numbers in attributes are 1-element arrays, as SWIFT writes them and
+// swiftsimio reads them (value[0]).
+// Smoothing lengths, one per reader's assumption (read from yt 4.1's and
+// swiftsimio 8's code): CodeSmoothingLengths is our h (support H·h), exact,
+// the one read back; SmoothingLengths is SWIFT's h = 2σ (σ the kernel's
+// standard deviation per axis; support γ·h), which swiftsimio scales by its
+// own γ; SmoothingLength is the support radius H·h, which yt 4.1 uses as the
+// radius of its kernels. HydroScheme states H, σ/h and γ.
 // Strings are fixed-length UTF-8: yt 4.1 crashes on a variable-length Code.
 // Every error throws std::runtime_error naming the file and what is wrong.
 #pragma once
@@ -38,6 +47,7 @@ struct SnapshotInfo {
   std::vector<std::pair<std::string, std::string>> parameters;
   std::string kernel_name;
   double kernel_support = 2;  // H: the kernel vanishes beyond H·h
+  double kernel_standard_deviation = 0.5;  // sigma / h per axis; SWIFT's h is 2 sigma
   double eta = 1.2;
   double gamma = 5.0 / 3.0;
   // E.g. integrator counters and wall time, in the order given.
@@ -46,10 +56,23 @@ struct SnapshotInfo {
 
 // Writes atomically: to ".<name>.tmp-<pid>" in the same folder, then renames
 // to `path` (replacing an existing file). On failure the temporary is removed
-// and nothing appears under `path`.
+// and nothing appears under `path`. Then writes its XDMF description beside
+// it (write_snapshot_xdmf).
 template <int D>
 void write_snapshot(const std::filesystem::path& path, const Particles<D>& p,
                     const Domain<D>& domain, const SnapshotInfo& info);
+
+// XDMF (for ParaView and VisIt, which read these files only through one):
+// a Polyvertex grid of NumPart_ThisFile[0] points, XYZ geometry from
+// Coordinates, and every other PartType0 dataset (not the soft links) as a
+// node attribute. Written from what the HDF5 file holds, so every reference
+// names a dataset that exists, with its shape; references are relative paths.
+// "snapshot_0001.h5" -> "snapshot_0001.xmf".
+std::filesystem::path snapshot_xdmf_path(const std::filesystem::path& snapshot);
+void write_snapshot_xdmf(const std::filesystem::path& snapshot);
+// A temporal collection of the given snapshots, in the order given.
+void write_xdmf_series(const std::filesystem::path& series,
+                       const std::vector<std::filesystem::path>& snapshots);
 
 template <int D>
 struct Snapshot {

@@ -14,6 +14,7 @@
 #include "sph/json.hpp"
 #include "sph/kernel.hpp"
 #include "sph/problems.hpp"
+#include "sph/provenance.hpp"
 #include "sph/scene.hpp"
 #include "sph/simulation.hpp"
 
@@ -157,7 +158,12 @@ int command_compare(const std::string& snapshot, const std::string& format,
 
 int main(int argc, char** argv) {
   CLI::App app{"sph: smoothed particle hydrodynamics for standard gas-dynamics problems"};
-  app.set_version_flag("--version", std::string("sph ") + SPH_VERSION);
+  // The same entries as each snapshot's Code group and summary.json.
+  app.set_version_flag("--version", [] {
+    std::string text = std::string("sph ") + SPH_VERSION;
+    for (const auto& [key, value] : sph::provenance().entries()) text += "\n" + key + ": " + value;
+    return text;
+  });
   app.require_subcommand(1);
 
   auto* kernels = app.add_subcommand("kernels", "list every kernel and dimension");

@@ -12,11 +12,15 @@
 #include <charconv>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <sstream>
 #include <stdexcept>
 #include <system_error>
 #include <type_traits>
 #include <utility>
 #include <variant>
+
+#include "sph/provenance.hpp"
 
 namespace sph {
 namespace {
@@ -29,15 +33,43 @@ template <int D>
 using Member =
     std::variant<VecArray<D> Particles<D>::*, ScalarArray Particles<D>::*, IdArray Particles<D>::*>;
 
+// Powers of the base units (mass, length, time) in a field's unit, which
+// swiftsimio reads from each dataset's "U_M exponent" ... attributes.
+struct UnitPowers {
+  double mass = 0, length = 0, time = 0;
+};
+constexpr UnitPowers kNone{};
+constexpr UnitPowers kLength{0, 1, 0};
+constexpr UnitPowers kMass{1, 0, 0};
+constexpr UnitPowers kVelocity{0, 1, -1};
+constexpr UnitPowers kAcceleration{0, 1, -2};
+constexpr UnitPowers kSpecificEnergy{0, 2, -2};
+constexpr UnitPowers kSpecificEnergyRate{0, 2, -3};
+constexpr UnitPowers kDensity{1, -3, 0};
+constexpr UnitPowers kPressure{1, -1, -2};
+
+// A reader's copy of a field: written as member * factor(info), never read
+// back (the exact value is another field). Readers disagree on what a
+// smoothing length is, so each gets the one it assumes.
+using ReaderScale = double (*)(const SnapshotInfo&);
+double support_radius_per_h(const SnapshotInfo& info) {
+  return info.kernel_support;
+}
+double swift_h_per_h(const SnapshotInfo& info) {
+  return 2.0 * info.kernel_standard_deviation;
+}
+
 template <int D>
 struct Field {
   const char* name;         // dataset: SWIFT's current (plural) name
   const char* legacy_name;  // soft link for yt 4.1, which reads SWIFT's old names; or nullptr
   const char* description;
   Member<D> member;
+  UnitPowers units;
   // Optional fields (an effect's per-particle state) are written only when
   // the run has them and read only when the file has them.
   bool optional = false;
+  ReaderScale reader_scale = nullptr;
 };
 
 // Adding a field to snapshots is one line here.
@@ -45,22 +77,36 @@ template <int D>
 const std::vector<Field<D>>& field_table() {
   using P = Particles<D>;
   static const std::vector<Field<D>> table{
-      {"Coordinates", nullptr, "Positions, N x 3; axes beyond Dimension are zero", &P::position},
-      {"Velocities", nullptr, "Velocities, N x 3; axes beyond Dimension are zero", &P::velocity},
-      {"Masses", nullptr, "Particle masses", &P::mass},
-      {"SmoothingLengths", "SmoothingLength",
-       "Smoothing length h; the kernel support radius is H*h (HydroScheme)", &P::smoothing_length},
-      {"InternalEnergies", "InternalEnergy", "Specific internal energy u", &P::internal_energy},
-      {"Densities", "Density", "SPH density", &P::density},
-      {"Pressures", "Pressure", "Pressure from the equation of state", &P::pressure},
-      {"ParticleIDs", nullptr, "Unique particle identifiers", &P::id},
+      {"Coordinates", nullptr, "Positions, N x 3; axes beyond Dimension are zero", &P::position,
+       kLength},
+      {"Velocities", nullptr, "Velocities, N x 3; axes beyond Dimension are zero", &P::velocity,
+       kVelocity},
+      {"Masses", nullptr, "Particle masses", &P::mass, kMass},
+      {"CodeSmoothingLengths", nullptr,
+       "This code's smoothing length h (support radius H*h, HydroScheme); exact, for restarts",
+       &P::smoothing_length, kLength},
+      {"SmoothingLengths", nullptr,
+       "SWIFT's smoothing length 2 sigma (support radius gamma*h, HydroScheme), as swiftsimio "
+       "reads it",
+       &P::smoothing_length, kLength, false, swift_h_per_h},
+      {"SmoothingLength", nullptr,
+       "Kernel support radius H*h, which yt reads as its smoothing length", &P::smoothing_length,
+       kLength, false, support_radius_per_h},
+      {"InternalEnergies", "InternalEnergy", "Specific internal energy u", &P::internal_energy,
+       kSpecificEnergy},
+      {"Densities", "Density", "SPH density", &P::density, kDensity},
+      {"Pressures", "Pressure", "Pressure from the equation of state", &P::pressure, kPressure},
+      {"ParticleIDs", nullptr, "Unique particle identifiers", &P::id, kNone},
       // The rest lets a restart continue exactly where the run was.
-      {"Accelerations", nullptr, "Acceleration of the last evaluation, N x 3", &P::acceleration},
-      {"InternalEnergyRates", nullptr, "du/dt of the last evaluation", &P::du_dt},
-      {"SoundSpeeds", nullptr, "Sound speed", &P::sound_speed},
-      {"GradHTerms", nullptr, "Grad-h factor Omega (Price 2012)", &P::omega},
-      {"SignalVelocities", nullptr, "Largest pair signal velocity", &P::signal_velocity},
-      {"ViscosityAlphas", nullptr, "Time-dependent viscosity parameter alpha_i", &P::alpha, true},
+      {"Accelerations", nullptr, "Acceleration of the last evaluation, N x 3", &P::acceleration,
+       kAcceleration},
+      {"InternalEnergyRates", nullptr, "du/dt of the last evaluation", &P::du_dt,
+       kSpecificEnergyRate},
+      {"SoundSpeeds", nullptr, "Sound speed", &P::sound_speed, kVelocity},
+      {"GradHTerms", nullptr, "Grad-h factor Omega (Price 2012)", &P::omega, kNone},
+      {"SignalVelocities", nullptr, "Largest pair signal velocity", &P::signal_velocity, kVelocity},
+      {"ViscosityAlphas", nullptr, "Time-dependent viscosity parameter alpha_i", &P::alpha, kNone,
+       true},
   };
   return table;
 }
@@ -205,9 +251,9 @@ class File {
   void write_attribute(hid_t object, const std::string& where, const std::string& name,
                        const T* values, hsize_t count) const {
     const std::string what = "cannot write attribute " + where + "/" + name;
-    // A single value is a scalar, as readers expect of Time or Dimension.
-    Hid space = count == 1 ? check(H5Screate(H5S_SCALAR), H5Sclose, what)
-                           : check(H5Screate_simple(1, &count, nullptr), H5Sclose, what);
+    // Always an array, a single value too: SWIFT writes 1-element arrays and
+    // swiftsimio reads value[0]; yt converts them with float() and int().
+    Hid space = check(H5Screate_simple(1, &count, nullptr), H5Sclose, what);
     Hid attribute = check(
         H5Acreate2(object, name.c_str(), H5Types<T>::file(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
         H5Aclose, what);
@@ -243,8 +289,8 @@ class File {
 
   template <typename T>
   void write_dataset(hid_t group, const std::string& where, const std::string& name,
-                     const T* values, hsize_t rows, hsize_t columns,
-                     const std::string& description) const {
+                     const T* values, hsize_t rows, hsize_t columns, const std::string& description,
+                     const UnitPowers& units) const {
     const std::string what = "cannot write dataset " + where + "/" + name;
     const std::array<hsize_t, 2> dims{rows, columns};
     Hid space = check(H5Screate_simple(columns == 1 ? 1 : 2, dims.data(), nullptr), H5Sclose, what);
@@ -254,7 +300,45 @@ class File {
     if (rows > 0)
       check(H5Dwrite(dataset.get(), H5Types<T>::memory(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values),
             what);
-    write_string(dataset.get(), where + "/" + name, "Description", description);
+    write_unit_attributes(dataset.get(), where + "/" + name, description, units);
+  }
+
+  // What SWIFT writes on every particle dataset, and swiftsimio reads: the
+  // unit as powers of the base units, the cosmological scalings (none here),
+  // and the factor to cgs (1: the Units group's base units are all 1).
+  void write_unit_attributes(hid_t dataset, const std::string& where,
+                             const std::string& description, const UnitPowers& units) const {
+    write_string(dataset, where, "Description", description);
+    write_attribute(dataset, where, "U_M exponent", units.mass);
+    write_attribute(dataset, where, "U_L exponent", units.length);
+    write_attribute(dataset, where, "U_t exponent", units.time);
+    write_attribute(dataset, where, "U_I exponent", 0.0);
+    write_attribute(dataset, where, "U_T exponent", 0.0);
+    write_attribute(dataset, where, "a-scale exponent", 0.0);
+    write_attribute(dataset, where, "h-scale exponent", 0.0);
+    write_attribute(dataset, where,
+                    "Conversion factor to CGS (not including cosmological corrections)", 1.0);
+    write_attribute(dataset, where,
+                    "Conversion factor to physical CGS (including cosmological corrections)", 1.0);
+    write_string(dataset, where, "Expression for physical CGS units", cgs_expression(units));
+    write_string(dataset, where, "Lossy compression filter", "None");
+    write_attribute(dataset, where, "Value stored as physical", 0);
+    write_attribute(dataset, where, "Property can be converted to comoving", 1);
+  }
+
+  static std::string cgs_expression(const UnitPowers& units) {
+    std::string code, cgs;
+    const auto term = [&](double power, const char* code_name, const char* cgs_name) {
+      if (power == 0) return;
+      const std::string exponent = power == 1 ? "" : "^" + number_text(power);
+      code += std::string(code.empty() ? "" : " ") + code_name + exponent;
+      cgs += std::string(cgs.empty() ? "" : " ") + cgs_name + exponent;
+    };
+    term(units.mass, "U_M", "g");
+    term(units.length, "U_L", "cm");
+    term(units.time, "U_t", "s");
+    if (code.empty()) return "[ - ] ";
+    return code + " [ " + cgs + " ]";
   }
 
   // ---- reading
@@ -398,6 +482,7 @@ template <int D>
 void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domain,
                     const SnapshotInfo& info) {
   const std::int64_t n = p.size();
+  const Provenance& run = provenance();
   {
     Hid g = f.create_group("Header");
     const hid_t h = g.get();
@@ -409,6 +494,8 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
     f.write_attribute(h, "Header", "Boundary", boundary);
     f.write_attribute(h, "Header", "Dimension", D);
     f.write_attribute(h, "Header", "Time", info.time);
+    f.write_attribute(h, "Header", "Redshift", 0.0);
+    f.write_attribute(h, "Header", "Scale-factor", 1.0);
     f.write_attribute(h, "Header", "Step", info.step);
     f.write_attribute(h, "Header", "NumPart_ThisFile", std::array<std::int64_t, 6>{n});
     f.write_attribute(h, "Header", "NumPart_Total",
@@ -417,7 +504,14 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
     f.write_attribute(h, "Header", "NumFilesPerSnapshot", 1);
     f.write_attribute(h, "Header", "MassTable", std::array<double, 6>{});
     f.write_string(h, "Header", "Code", "SWIFT");  // selects yt's SWIFT frontend
+    f.write_string(h, "Header", "OutputType", "FullVolume");
+    f.write_string(h, "Header", "RunName", info.scene_name);
+    f.write_string(h, "Header", "SnapshotDate", run.start_time_swift);
     f.write_string(h, "Header", "Scene", info.scene_name);
+    // Not in Units: swiftsimio takes every attribute there for a unit.
+    f.write_string(h, "Header", "UnitsComment",
+                   "Code units are dimensionless; the Units values are 1 only so that readers "
+                   "expecting cgs can load the file.");
   }
   {
     Hid g = f.create_group("Units");
@@ -425,9 +519,25 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
          {"Unit length in cgs (U_L)", "Unit mass in cgs (U_M)", "Unit time in cgs (U_t)",
           "Unit current in cgs (U_I)", "Unit temperature in cgs (U_T)"})
       f.write_attribute(g.get(), "Units", name, 1.0);
-    f.write_string(g.get(), "Units", "Comment",
-                   "Code units are dimensionless; the unit values are 1 only so that readers "
-                   "expecting cgs can load the file.");
+  }
+  {
+    // SWIFT's names where SWIFT has one (swiftsimio's code_info and
+    // compiler_info print them), then every provenance entry by its own name.
+    Hid g = f.create_group("Code");
+    const hid_t h = g.get();
+    f.write_string(h, "Code", "Code", "sph");
+    f.write_string(h, "Code", "Code Version", run.version);
+    f.write_string(h, "Code", "Git Branch", "unknown");
+    f.write_string(h, "Code", "Git Revision", run.git_revision);
+    f.write_string(h, "Code", "Git Date", "unknown");
+    f.write_string(h, "Code", "Compiler Name", run.compiler);
+    f.write_string(h, "Code", "Compiler Version", run.compiler);
+    f.write_string(h, "Code", "CFLAGS", run.compiler_flags);
+    f.write_string(h, "Code", "MPI library", "none");
+    f.write_string(h, "Code", "HDF5 library version", run.hdf5_version);
+    f.write_string(h, "Code", "FFTW library version", "none");
+    f.write_string(h, "Code", "GSL library version", "none");
+    for (const auto& [key, value] : run.entries()) f.write_string(h, "Code", key, value);
   }
   {
     Hid g = f.create_group("RuntimePars");
@@ -442,13 +552,27 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
   {
     Hid g = f.create_group("HydroScheme");
     const hid_t h = g.get();
+    const double gamma_swift = info.kernel_support / swift_h_per_h(info);
+    f.write_string(h, "HydroScheme", "Scheme", "Density-energy SPH with grad-h terms");
+    f.write_attribute(h, "HydroScheme", "Dimension", D);
     f.write_string(h, "HydroScheme", "Kernel function", info.kernel_name);
     f.write_attribute(h, "HydroScheme", "Kernel support factor H", info.kernel_support);
-    f.write_attribute(h, "HydroScheme", "Kernel eta", info.eta);
+    f.write_attribute(h, "HydroScheme", "Kernel standard deviation / h",
+                      info.kernel_standard_deviation);
+    f.write_attribute(h, "HydroScheme", "Kernel gamma", gamma_swift);
+    f.write_attribute(h, "HydroScheme", "Code kernel eta", info.eta);
+    // SWIFT's eta is in SWIFT's h: h_SWIFT = eta_SWIFT (m/rho)^(1/D).
+    f.write_attribute(h, "HydroScheme", "Kernel eta", info.eta * swift_h_per_h(info));
     f.write_attribute(h, "HydroScheme", "Adiabatic index", info.gamma);
-    f.write_string(h, "HydroScheme", "Smoothing length convention",
-                   "SmoothingLengths holds h; the kernel support radius is H*h with H = " +
-                       number_text(info.kernel_support));
+    f.write_string(
+        h, "HydroScheme", "Smoothing length convention",
+        "This code's h (support radius H*h, H = " + number_text(info.kernel_support) +
+            ") is PartType0/CodeSmoothingLengths. PartType0/SmoothingLengths holds SWIFT's h = "
+            "2 sigma = " +
+            number_text(swift_h_per_h(info)) +
+            " h (support radius gamma*h, gamma = " + number_text(gamma_swift) +
+            "), as swiftsimio reads it. PartType0/SmoothingLength holds the support radius H*h, "
+            "as yt reads it.");
   }
   f.create_group("SubgridScheme");
   {
@@ -478,10 +602,15 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
                   Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, a.cols());
               full.template topRows<D>() = a;
               f.write_dataset(g.get(), "PartType0", field.name, full.data(), rows, 3,
-                              field.description);
+                              field.description, field.units);
+            } else if constexpr (std::is_same_v<Array, ScalarArray>) {
+              const ScalarArray scaled =
+                  field.reader_scale != nullptr ? ScalarArray(a * field.reader_scale(info)) : a;
+              f.write_dataset(g.get(), "PartType0", field.name, scaled.data(), rows, 1,
+                              field.description, field.units);
             } else {
               f.write_dataset(g.get(), "PartType0", field.name, a.data(), rows, 1,
-                              field.description);
+                              field.description, field.units);
             }
           },
           field.member);
@@ -508,6 +637,132 @@ int read_dimension(const File& f) {
   if (dimension < 1 || dimension > 3)
     f.fail("Header/Dimension is " + std::to_string(dimension) + ", not 1, 2 or 3");
   return dimension;
+}
+
+// ---------------------------------------------------------------- XDMF
+
+// What an XDMF description needs of one snapshot, read back from the file
+// itself, so that it can only reference datasets that exist.
+struct XdmfDataset {
+  std::string name;
+  std::vector<hsize_t> dims;
+  bool integer = false;
+  std::size_t bytes = 8;
+};
+struct XdmfGrid {
+  double time = 0;
+  std::int64_t particles = 0;
+  std::vector<XdmfDataset> datasets;  // hard links of PartType0, in name order
+};
+
+XdmfGrid describe_for_xdmf(const File& f) {
+  XdmfGrid grid;
+  {
+    Hid g = f.open_group("Header");
+    grid.time = f.read_scalar<double>(g.get(), "Header", "Time");
+    grid.particles =
+        f.read_attribute<std::int64_t>(g.get(), "Header", "NumPart_ThisFile", 6).front();
+  }
+  Hid g = f.open_group("PartType0");
+  std::vector<std::string> names;
+  const auto collect = [](hid_t, const char* name, const H5L_info_t* info, void* data) -> herr_t {
+    if (info->type == H5L_TYPE_HARD)
+      static_cast<std::vector<std::string>*>(data)->emplace_back(name);
+    return 0;
+  };
+  hsize_t index = 0;
+  f.check(H5Literate(g.get(), H5_INDEX_NAME, H5_ITER_INC, &index, collect, &names),
+          "cannot list PartType0");
+  for (const std::string& name : names) {
+    const std::string what = "cannot describe dataset PartType0/" + name;
+    Hid dataset = f.check(H5Dopen2(g.get(), name.c_str(), H5P_DEFAULT), H5Dclose, what);
+    Hid space = f.check(H5Dget_space(dataset.get()), H5Sclose, what);
+    Hid type = f.check(H5Dget_type(dataset.get()), H5Tclose, what);
+    XdmfDataset d;
+    d.name = name;
+    d.dims.resize(static_cast<std::size_t>(H5Sget_simple_extent_ndims(space.get())));
+    H5Sget_simple_extent_dims(space.get(), d.dims.data(), nullptr);
+    d.integer = H5Tget_class(type.get()) == H5T_INTEGER;
+    d.bytes = H5Tget_size(type.get());
+    grid.datasets.push_back(d);
+  }
+  return grid;
+}
+
+std::string xdmf_grid_xml(const std::string& h5_reference, const XdmfGrid& grid,
+                          const std::string& indent) {
+  std::ostringstream out;
+  out.precision(17);
+  const auto data_item = [&](const XdmfDataset& d) {
+    std::string dims;
+    for (const hsize_t n : d.dims) {  // piecewise: g++ 12 warns falsely (-Wrestrict) on " " + s
+      if (!dims.empty()) dims += ' ';
+      dims += std::to_string(n);
+    }
+    out << indent << "      <DataItem Dimensions=\"" << dims << "\" NumberType=\""
+        << (d.integer ? "Int" : "Float") << "\" Precision=\"" << d.bytes << "\" Format=\"HDF\">"
+        << h5_reference << ":/PartType0/" << d.name << "</DataItem>\n";
+  };
+  out << indent << "<Grid Name=\"PartType0\" GridType=\"Uniform\">\n"
+      << indent << "  <Time Value=\"" << grid.time << "\"/>\n"
+      << indent << "  <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << grid.particles
+      << "\"/>\n";
+  for (const XdmfDataset& d : grid.datasets) {
+    if (d.name != "Coordinates") continue;
+    out << indent << "  <Geometry GeometryType=\"XYZ\">\n";
+    data_item(d);
+    out << indent << "  </Geometry>\n";
+  }
+  for (const XdmfDataset& d : grid.datasets) {
+    if (d.name == "Coordinates") continue;
+    const bool vector = d.dims.size() == 2 && d.dims[1] == 3;
+    out << indent << "  <Attribute Name=\"" << d.name << "\" AttributeType=\""
+        << (vector ? "Vector" : "Scalar") << "\" Center=\"Node\">\n";
+    data_item(d);
+    out << indent << "  </Attribute>\n";
+  }
+  out << indent << "</Grid>\n";
+  return out.str();
+}
+
+std::string xdmf_document(const std::string& body) {
+  return "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+         "<Xdmf xmlns:xi=\"http://www.w3.org/2003/XInclude\" Version=\"2.2\">\n<Domain>\n" +
+         body + "</Domain>\n</Xdmf>\n";
+}
+
+XdmfGrid describe_snapshot_for_xdmf(const fs::path& snapshot) {
+  File f(snapshot);
+  f.open();
+  return describe_for_xdmf(f);
+}
+
+// A snapshot as an XDMF file refers to it: by a path relative to the XDMF file.
+std::string reference_from(const fs::path& xdmf, const fs::path& snapshot) {
+  const fs::path folder = xdmf.parent_path().empty() ? fs::path(".") : xdmf.parent_path();
+  const fs::path relative = fs::relative(snapshot, folder);
+  return relative.empty() ? snapshot.string() : relative.string();
+}
+
+// Temporary name and rename, as for snapshots.
+void write_text_atomically(const fs::path& path, const std::string& text) {
+  const fs::path temporary = snapshot_temporary_path(path);
+  {
+    std::ofstream out(temporary, std::ios::binary);
+    out << text;
+    if (!out.flush()) {
+      std::error_code ec;
+      fs::remove(temporary, ec);
+      throw std::runtime_error("cannot write '" + temporary.string() + "'");
+    }
+  }
+  std::error_code ec;
+  fs::rename(temporary, path, ec);
+  if (ec) {
+    fs::remove(temporary, ec);
+    throw std::runtime_error("cannot rename '" + temporary.string() + "' to '" + path.string() +
+                             "'");
+  }
 }
 
 }  // namespace
@@ -551,6 +806,31 @@ void write_snapshot(const fs::path& path, const Particles<D>& p, const Domain<D>
     fs::remove(temporary, ec);
     throw;
   }
+  write_snapshot_xdmf(path);
+}
+
+fs::path snapshot_xdmf_path(const fs::path& snapshot) {
+  fs::path xdmf = snapshot;
+  return xdmf.replace_extension(".xmf");
+}
+
+void write_snapshot_xdmf(const fs::path& snapshot) {
+  silence_hdf5();
+  const fs::path xdmf = snapshot_xdmf_path(snapshot);
+  const XdmfGrid grid = describe_snapshot_for_xdmf(snapshot);
+  write_text_atomically(xdmf,
+                        xdmf_document(xdmf_grid_xml(reference_from(xdmf, snapshot), grid, "")));
+}
+
+void write_xdmf_series(const fs::path& series, const std::vector<fs::path>& snapshots) {
+  silence_hdf5();
+  std::string grids;
+  for (const fs::path& snapshot : snapshots)
+    grids +=
+        xdmf_grid_xml(reference_from(series, snapshot), describe_snapshot_for_xdmf(snapshot), "  ");
+  write_text_atomically(series, xdmf_document("<Grid Name=\"Snapshots\" GridType=\"Collection\" "
+                                              "CollectionType=\"Temporal\">\n" +
+                                              grids + "</Grid>\n"));
 }
 
 int snapshot_dimension(const fs::path& path) {
@@ -597,7 +877,9 @@ Snapshot<D> read_snapshot(const fs::path& path) {
     const hid_t h = g.get();
     s.info.kernel_name = f.read_string(h, "HydroScheme", "Kernel function");
     s.info.kernel_support = f.read_scalar<double>(h, "HydroScheme", "Kernel support factor H");
-    s.info.eta = f.read_scalar<double>(h, "HydroScheme", "Kernel eta");
+    s.info.kernel_standard_deviation =
+        f.read_scalar<double>(h, "HydroScheme", "Kernel standard deviation / h");
+    s.info.eta = f.read_scalar<double>(h, "HydroScheme", "Code kernel eta");
     s.info.gamma = f.read_scalar<double>(h, "HydroScheme", "Adiabatic index");
   }
   {
@@ -618,6 +900,7 @@ Snapshot<D> read_snapshot(const fs::path& path) {
     p.resize(n);
     const auto rows = static_cast<hsize_t>(n);
     for (const Field<D>& field : field_table<D>()) {
+      if (field.reader_scale != nullptr) continue;  // a copy for readers; the exact value is read
       if (field.optional && H5Lexists(g.get(), field.name, H5P_DEFAULT) <= 0) continue;
       std::visit(
           [&](auto member) {

@@ -13,6 +13,7 @@
 #include <random>
 #include <string>
 
+#include "sph/provenance.hpp"
 #include "sph/snapshot.hpp"
 
 namespace fs = std::filesystem;
@@ -244,7 +245,9 @@ TEST(SnapshotWrite, LeavesOnlyTheFinalFile) {
   const fs::path path = write_small<3>(dir.path());
   EXPECT_TRUE(fs::is_regular_file(path));
   EXPECT_FALSE(fs::exists(sph::snapshot_temporary_path(path)));
-  EXPECT_EQ(dir.entries(), std::vector<fs::path>{"snapshot_0000.h5"});
+  auto entries = dir.entries();
+  std::sort(entries.begin(), entries.end());
+  EXPECT_EQ(entries, (std::vector<fs::path>{"snapshot_0000.h5", "snapshot_0000.xmf"}));
   EXPECT_EQ(sph::snapshot_temporary_path(path).filename().string(),
             ".snapshot_0000.h5.tmp-" + std::to_string(::getpid()));
 }
@@ -259,7 +262,7 @@ TEST(SnapshotWrite, ReplacesAnExistingFile) {
   const auto s = sph::read_snapshot<2>(path);
   EXPECT_EQ(s.info.time, 2.5);
   EXPECT_EQ(s.particles.size(), 5);
-  EXPECT_EQ(dir.entries().size(), 1u);
+  EXPECT_EQ(dir.entries().size(), 2u);  // the snapshot and its .xmf
 }
 
 TEST(SnapshotWrite, MissingFolderThrowsAndLeavesNothing) {
@@ -388,7 +391,6 @@ TEST(SnapshotLayout, SingularNamesAreSoftLinksThatResolve) {
   H5File file(path);
   ASSERT_GE(file.id, 0);
   const std::vector<std::pair<const char*, const char*>> links{
-      {"PartType0/SmoothingLength", "PartType0/SmoothingLengths"},
       {"PartType0/Density", "PartType0/Densities"},
       {"PartType0/InternalEnergy", "PartType0/InternalEnergies"},
       {"PartType0/Pressure", "PartType0/Pressures"}};
@@ -421,8 +423,10 @@ TEST(SnapshotLayout, HeaderPadsUnusedAxesAndStatesTheConvention) {
   EXPECT_EQ(read_doubles(file.id, "Header", "Dimension"), std::vector<double>{2});
   EXPECT_EQ(read_doubles(file.id, "RuntimePars", "PeriodicBoundariesOn"), std::vector<double>{1});
   bool variable = true;
-  EXPECT_EQ(read_fixed_string(file.id, "HydroScheme", "Smoothing length convention", &variable),
-            "SmoothingLengths holds h; the kernel support radius is H*h with H = 2");
+  const std::string convention =
+      read_fixed_string(file.id, "HydroScheme", "Smoothing length convention", &variable);
+  EXPECT_NE(convention.find("CodeSmoothingLengths"), std::string::npos) << convention;
+  EXPECT_NE(convention.find("H = 2"), std::string::npos) << convention;
   // Coordinates are N x 3 with the unused axis zero.
   const hid_t d = H5Dopen2(file.id, "PartType0/Coordinates", H5P_DEFAULT);
   ASSERT_GE(d, 0);
@@ -432,60 +436,48 @@ TEST(SnapshotLayout, HeaderPadsUnusedAxesAndStatesTheConvention) {
   for (int i = 0; i < 7; ++i) EXPECT_EQ(xyz[3 * i + 2], 0.0);
 }
 
-// ---------------------------------------------------------------- yt reads it
-
-namespace {
-
-std::string shell_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
-
-// Debian's interpreter carries python3-yt; a pyenv or venv python3 first on
-// PATH usually does not.
-const std::string& python_with_yt() {
-  static const std::string interpreter =
-      std::system("/usr/bin/python3 -c 'import yt' >/dev/null 2>&1") == 0 ? "/usr/bin/python3"
-                                                                          : "python3";
-  return interpreter;
-}
-
-struct Run {
-  int status;
-  std::string output;
-};
-
-Run run(const std::string& command) {
-  Run r{-1, ""};
-  std::FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return r;
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe) != nullptr) r.output += buffer;
-  const int status = ::pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
-
-template <int D>
-void check_yt_reads_densities() {
+TEST(SnapshotLayout, EachReaderGetsTheSmoothingLengthItAssumes) {
   TempDir dir;
-  const fs::path path = write_small<D>(dir.path(), 64);
-  const fs::path script = fs::path(SPH_PYTHON_TOOLS) / "check_yt.py";
-  const Run r =
-      run(python_with_yt() + " " + shell_quote(script.string()) + " " + shell_quote(path.string()));
-  if (r.status == 77) GTEST_SKIP() << r.output;
-  EXPECT_EQ(r.status, 0) << r.output;
+  const fs::path path = dir.path() / "snapshot_0000.h5";
+  const auto domain = make_domain<3>();
+  const auto particles = make_particles<3>(9, domain);
+  auto info = make_info();
+  info.kernel_support = 2.5;
+  info.kernel_standard_deviation = 0.619139;
+  sph::write_snapshot(path, particles, domain, info);
+  H5File file(path);
+  ASSERT_GE(file.id, 0);
+  const auto read = [&](const char* name) {
+    std::vector<double> out(9, -1.0);
+    const hid_t d = H5Dopen2(file.id, name, H5P_DEFAULT);
+    EXPECT_GE(d, 0) << name;
+    H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data());
+    H5Dclose(d);
+    return out;
+  };
+  const auto own = read("PartType0/CodeSmoothingLengths");
+  const auto support = read("PartType0/SmoothingLength");
+  const auto swift = read("PartType0/SmoothingLengths");
+  for (int i = 0; i < 9; ++i) {
+    EXPECT_EQ(own[i], particles.smoothing_length[i]);
+    EXPECT_EQ(support[i], 2.5 * particles.smoothing_length[i]);
+    EXPECT_EQ(swift[i], 2.0 * 0.619139 * particles.smoothing_length[i]);
+  }
+  EXPECT_EQ(read_doubles(file.id, "HydroScheme", "Kernel gamma"),
+            std::vector<double>{2.5 / (2.0 * 0.619139)});
+  EXPECT_EQ(read_doubles(file.id, "HydroScheme", "Kernel support factor H"),
+            std::vector<double>{2.5});
 }
 
-}  // namespace
-
-TEST(SnapshotYt, LoadsThreeDimensionalSnapshotWithTheStoredDensities) {
-  check_yt_reads_densities<3>();
-}
-TEST(SnapshotYt, LoadsTwoDimensionalSnapshotWithTheStoredDensities) {
-  check_yt_reads_densities<2>();
-}
-TEST(SnapshotYt, LoadsOneDimensionalSnapshotWithTheStoredDensities) {
-  check_yt_reads_densities<1>();
+TEST(SnapshotLayout, ProvenanceIsInTheCodeGroup) {
+  TempDir dir;
+  const fs::path path = write_small<1>(dir.path());
+  H5File file(path);
+  ASSERT_GE(file.id, 0);
+  bool variable = true;
+  for (const auto& [key, value] : sph::provenance().entries())
+    EXPECT_EQ(read_fixed_string(file.id, "Code", key.c_str(), &variable), value) << key;
+  EXPECT_EQ(read_fixed_string(file.id, "Code", "Git Revision", &variable),
+            sph::provenance().git_revision);
+  EXPECT_FALSE(sph::provenance().git_revision.empty());
 }

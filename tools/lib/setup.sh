@@ -5,7 +5,7 @@ set -euo pipefail
 SPH_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 SPH_PACKAGES=(cmake g++ make libeigen3-dev libhdf5-dev libsundials-dev libtomlplusplus-dev
               libgtest-dev libbenchmark-dev libcli11-dev
-              python3 python3-h5py python3-numpy python3-matplotlib)
+              python3 python3-h5py python3-numpy python3-matplotlib python3-yt)
 
 sph_install_packages() {
   local missing=()
