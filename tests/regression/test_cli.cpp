@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "../support/messages.hpp"
+#include "../support/python.hpp"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "sph/json.hpp"
 #include "sph/kernel.hpp"
 
 namespace fs = std::filesystem;
@@ -511,6 +513,50 @@ TEST_F(CliRun, SummaryIsJsonWithTheErrors) {
   EXPECT_TRUE(contains(summary, "\"scene\": \"sod\""));
   EXPECT_TRUE(contains(summary, "\"particles\": 90"));
   EXPECT_TRUE(contains(summary, "\"L1_density\": "));
+}
+
+// `sph --version`, summary.json and every snapshot's Code group carry the
+// same provenance; only the start time differs from process to process.
+TEST_F(CliRun, VersionAndSummaryShowTheSameProvenance) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  const std::string summary = read_file(out() / "summary.json");
+  const Result version = run("--version");
+  ASSERT_EQ(version.status, 0) << version.err;
+  std::istringstream lines(version.out);
+  std::string line;
+  std::getline(lines, line);  // "sph X.Y.Z"
+  std::vector<std::string> keys;
+  while (std::getline(lines, line)) {
+    const auto colon = line.find(": ");
+    ASSERT_NE(colon, std::string::npos) << line;
+    const std::string key = line.substr(0, colon), value = line.substr(colon + 2);
+    keys.push_back(key);
+    EXPECT_FALSE(value.empty()) << key;
+    if (key == "start_time")
+      EXPECT_TRUE(std::regex_match(value, std::regex(R"(\d{4}-\d\d-\d\dT\d\d:\d\d:\d\dZ)")))
+          << value;
+    else
+      EXPECT_TRUE(contains(summary, sph::json_string(key) + ": " + sph::json_string(value)));
+  }
+  EXPECT_EQ(keys, (std::vector<std::string>{"version", "git_revision", "compiler", "compiler_flags",
+                                            "build_type", "hdf5_version", "threads", "host",
+                                            "start_time"}));
+  EXPECT_TRUE(contains(summary, "\"start_time\": \""));
+}
+
+TEST_F(CliRun, XdmfDescribesEverySnapshotOfTheRun) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  using sph::testing_support::shell_quote;
+  std::string arguments = shell_quote((out() / "snapshots.xmf").string());
+  for (const char* name : {"snapshot_0000.xmf", "snapshot_0001.xmf"}) {
+    EXPECT_TRUE(fs::is_regular_file(out() / name)) << name;
+    arguments += ' ';
+    arguments += shell_quote((out() / name).string());
+  }
+  const auto r = sph::testing_support::run_python_check("check_xdmf.py", arguments);
+  if (r.status == 77) GTEST_SKIP() << r.output;
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "snapshots.xmf: 2 grid(s)"));
 }
 
 TEST_F(CliRun, SceneFileIsTheResolvedScene) {

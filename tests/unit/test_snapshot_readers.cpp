@@ -132,7 +132,8 @@ TEST(SnapshotXdmf, EachSnapshotAndTheSeriesPointAtRealDatasets) {
   std::string arguments = shell_quote(series.string());
   for (const fs::path& s : snapshots) {
     EXPECT_TRUE(fs::is_regular_file(sph::snapshot_xdmf_path(s))) << s;
-    arguments += " " + shell_quote(sph::snapshot_xdmf_path(s).string());
+    arguments += ' ';
+    arguments += shell_quote(sph::snapshot_xdmf_path(s).string());
   }
   SPH_EXPECT_PYTHON_CHECK_PASSES(run_python_check("check_xdmf.py", arguments));
 }
