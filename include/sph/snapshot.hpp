@@ -89,6 +89,28 @@ int snapshot_dimension(const std::filesystem::path& path);
 template <int D>
 Snapshot<D> read_snapshot(const std::filesystem::path& path);
 
+// Initial conditions from a SWIFT/GADGET-style HDF5 file (the "file"
+// problem generator). Needs Header/Dimension (= D) and Header/BoxSize (one
+// number or one per axis; the box is [BoxLower or 0, + BoxSize)), and
+// PartType0 Coordinates and Velocities (N x 3 or N x D), Masses and
+// InternalEnergy (or InternalEnergies), N values each; reads SmoothingLength
+// (SWIFT's h, divided by swift_h_per_h = 2 sigma / h to give ours) and
+// ParticleIDs if present, and CodeSmoothingLengths (ours, exact) in
+// preference, so that a snapshot of this code is an IC file too. Any type
+// HDF5 converts to double (or to int64 for IDs) is accepted. Every value is
+// checked: finite, masses and energies positive, positions inside the box,
+// IDs unique; a fault throws ConfigError naming the file, the dataset and
+// the row. Time and the other fields are ignored.
+template <int D>
+struct InitialConditions {
+  Particles<D> particles;  // ids 0..N-1 when the file has none
+  Vec<D> lower, upper;
+  bool has_smoothing_length = false;  // else smoothing_length is unset
+};
+template <int D>
+InitialConditions<D> read_initial_conditions(const std::filesystem::path& path,
+                                             double swift_h_per_h);
+
 // The temporary name write_snapshot uses for `path` in this process.
 std::filesystem::path snapshot_temporary_path(const std::filesystem::path& path);
 

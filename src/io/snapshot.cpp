@@ -10,9 +10,11 @@
 #include <array>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -20,6 +22,7 @@
 #include <utility>
 #include <variant>
 
+#include "sph/config.hpp"
 #include "sph/provenance.hpp"
 
 namespace sph {
@@ -208,10 +211,15 @@ std::string number_text(double value) {
 // One open snapshot file, with every failure reported against its path.
 class File {
  public:
-  explicit File(fs::path path) : path_(std::move(path)) {}
+  // `kind` names the file in messages; a file given as input (initial
+  // conditions) reports its faults as ConfigError, bad input.
+  explicit File(fs::path path, std::string kind = "snapshot", bool input = false)
+      : path_(std::move(path)), kind_(std::move(kind)), input_(input) {}
 
   [[noreturn]] void fail(const std::string& what) const {
-    throw std::runtime_error("snapshot '" + path_.string() + "': " + what + hdf5_detail());
+    const std::string message = kind_ + " '" + path_.string() + "': " + what + hdf5_detail();
+    if (input_) throw ConfigError(message);
+    throw std::runtime_error(message);
   }
   Hid check(hid_t id, Hid::Closer closer, const std::string& what) const {
     if (id < 0) fail(what);
@@ -466,6 +474,8 @@ class File {
 
  private:
   fs::path path_;
+  std::string kind_;
+  bool input_ = false;
   Hid file_;
 };
 
@@ -765,6 +775,93 @@ void write_text_atomically(const fs::path& path, const std::string& text) {
   }
 }
 
+// ---------------------------------------------------------------- initial conditions
+
+// A dataset of an initial-conditions file, whatever its stored type and
+// shape, converted to T; dims are its extents (rank 1 or 2).
+template <typename T>
+struct AnyDataset {
+  std::string name;
+  std::vector<hsize_t> dims;
+  std::vector<T> values;  // row-major
+};
+
+// The first of `names` that PartType0 has, or nullopt.
+std::optional<std::string> first_present(const File& f, hid_t group,
+                                         std::initializer_list<const char*> names) {
+  for (const char* name : names)
+    if (f.has_link(group, name)) return std::string(name);
+  return std::nullopt;
+}
+
+template <typename T>
+AnyDataset<T> read_any_dataset(const File& f, hid_t group, const std::string& name) {
+  const std::string full = "PartType0/" + name;
+  AnyDataset<T> d;
+  d.name = full;
+  Hid dataset =
+      f.check(H5Dopen2(group, name.c_str(), H5P_DEFAULT), H5Dclose, "cannot open dataset " + full);
+  Hid space = f.check(H5Dget_space(dataset.get()), H5Sclose, "cannot read dataset " + full);
+  Hid type = f.check(H5Dget_type(dataset.get()), H5Tclose, "cannot read dataset " + full);
+  const H5T_class_t type_class = H5Tget_class(type.get());
+  if (type_class != H5T_FLOAT && type_class != H5T_INTEGER)
+    f.fail("dataset " + full + " is not numeric");
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 1 || rank > 2)
+    f.fail("dataset " + full + " has rank " + std::to_string(rank) + ", not 1 or 2");
+  d.dims.resize(static_cast<std::size_t>(rank));
+  H5Sget_simple_extent_dims(space.get(), d.dims.data(), nullptr);
+  hsize_t total = 1;
+  for (const hsize_t n : d.dims) total *= n;
+  d.values.resize(static_cast<std::size_t>(total));
+  if (total > 0)
+    f.check(H5Dread(dataset.get(), H5Types<T>::memory(), H5S_ALL, H5S_ALL, H5P_DEFAULT,
+                    d.values.data()),
+            "cannot read dataset " + full);
+  return d;
+}
+
+std::string shape_text(const std::vector<hsize_t>& dims) {
+  std::string text = "(";
+  for (std::size_t k = 0; k < dims.size(); ++k) {
+    if (k > 0) text += ", ";
+    text += std::to_string(dims[k]);
+  }
+  return text + (dims.size() == 1 ? ",)" : ")");
+}
+
+// Checks a per-particle dataset: n rows, and for vectors 3 columns (SWIFT)
+// or D; returns the column count (1 for scalars).
+template <int D, typename T>
+hsize_t check_rows(const File& f, const AnyDataset<T>& d, hsize_t n, bool vector) {
+  const bool rows_ok = !d.dims.empty() && d.dims[0] == n;
+  if (vector) {
+    if (!rows_ok || d.dims.size() != 2 || (d.dims[1] != 3 && d.dims[1] != static_cast<hsize_t>(D)))
+      f.fail(d.name + " has the shape " + shape_text(d.dims) + "; expected (" + std::to_string(n) +
+             ", 3)" + (D < 3 ? " or (" + std::to_string(n) + ", " + std::to_string(D) + ")" : ""));
+    return d.dims[1];
+  }
+  if (!rows_ok || !(d.dims.size() == 1 || (d.dims.size() == 2 && d.dims[1] == 1)))
+    f.fail(d.name + " has the shape " + shape_text(d.dims) + "; expected (" + std::to_string(n) +
+           ",), one value per particle");
+  return 1;
+}
+
+[[noreturn]] void fail_row(const File& f, const std::string& dataset, hsize_t row,
+                           const std::string& value, const std::string& rule) {
+  f.fail(dataset + " row " + std::to_string(row) + " is " + value + "; " + rule);
+}
+
+// A header value given as one number or an array; nullopt if absent.
+std::optional<std::vector<double>> header_values(const File& f, hid_t header,
+                                                 const std::string& name) {
+  if (H5Aexists(header, name.c_str()) <= 0) return std::nullopt;
+  Hid attribute = f.open_attribute(header, "Header", name);
+  Hid space = f.check(H5Aget_space(attribute.get()), H5Sclose, "cannot read Header/" + name);
+  const hssize_t count = H5Sget_simple_extent_npoints(space.get());
+  return f.read_attribute<double>(header, "Header", name, count);
+}
+
 }  // namespace
 
 fs::path snapshot_temporary_path(const fs::path& path) {
@@ -921,10 +1018,150 @@ Snapshot<D> read_snapshot(const fs::path& path) {
   return s;
 }
 
+template <int D>
+InitialConditions<D> read_initial_conditions(const fs::path& path, double swift_h_per_h) {
+  silence_hdf5();
+  File f(path, "initial conditions", true);
+  f.open();
+  InitialConditions<D> ic;
+  {
+    if (!f.has_link(f.id(), "Header")) f.fail("missing group Header");
+    Hid g = f.open_group("Header");
+    const hid_t h = g.get();
+    const auto dimension = header_values(f, h, "Dimension");
+    if (!dimension || dimension->size() != 1)
+      f.fail("Header/Dimension is missing or not one number; it must be " + std::to_string(D) +
+             ", the scene's problem.dimension");
+    if (dimension->front() != D)
+      f.fail("Header/Dimension is " + number_text(dimension->front()) +
+             " but the scene's problem.dimension is " + std::to_string(D) +
+             "; set problem.dimension = " + number_text(dimension->front()));
+    const auto box = header_values(f, h, "BoxSize");
+    if (!box || box->empty())
+      f.fail(
+          "Header/BoxSize is missing; it must be the box's edge length, one number or one "
+          "per axis");
+    const auto lower = header_values(f, h, "BoxLower");
+    for (int k = 0; k < D; ++k) {
+      // One number is a cube (GADGET); SWIFT writes three (or one in 1D).
+      const double size =
+          box->size() == 1 ? box->front() : (*box)[std::min<std::size_t>(k, box->size() - 1)];
+      if (box->size() != 1 && box->size() < static_cast<std::size_t>(D))
+        f.fail("Header/BoxSize has " + std::to_string(box->size()) + " values; it needs 1 or " +
+               std::to_string(D));
+      if (!(size > 0) || !std::isfinite(size))
+        f.fail("Header/BoxSize[" + std::to_string(k) + "] is " + number_text(size) +
+               "; it must be positive and finite");
+      ic.lower[k] = lower && lower->size() > static_cast<std::size_t>(k) ? (*lower)[k] : 0.0;
+      ic.upper[k] = ic.lower[k] + size;
+    }
+  }
+  if (!f.has_link(f.id(), "PartType0")) f.fail("missing group PartType0 (the gas particles)");
+  Hid g = f.open_group("PartType0");
+  const hid_t part = g.get();
+  const auto need = [&](std::initializer_list<const char*> names, const char* what) {
+    const auto name = first_present(f, part, names);
+    if (!name)
+      f.fail(std::string("missing dataset PartType0/") + *names.begin() + " (" + what + ")");
+    return *name;
+  };
+  const auto coordinates = read_any_dataset<double>(f, part, need({"Coordinates"}, "positions"));
+  if (coordinates.dims.empty()) f.fail("PartType0/Coordinates is empty");
+  const hsize_t n = coordinates.dims[0];
+  {
+    Hid header = f.open_group("Header");
+    if (const auto count = header_values(f, header.get(), "NumPart_ThisFile"))
+      if (!count->empty() && count->front() != static_cast<double>(n))
+        f.fail("Header/NumPart_ThisFile[0] is " + number_text(count->front()) +
+               " but PartType0/Coordinates has " + std::to_string(n) + " rows");
+  }
+  const auto velocities = read_any_dataset<double>(f, part, need({"Velocities"}, "velocities"));
+  const auto masses = read_any_dataset<double>(f, part, need({"Masses"}, "particle masses"));
+  const auto energies = read_any_dataset<double>(
+      f, part, need({"InternalEnergy", "InternalEnergies"}, "specific internal energies"));
+  const hsize_t position_columns = check_rows<D>(f, coordinates, n, true);
+  const hsize_t velocity_columns = check_rows<D>(f, velocities, n, true);
+  check_rows<D>(f, masses, n, false);
+  check_rows<D>(f, energies, n, false);
+
+  Particles<D>& p = ic.particles;
+  p.resize(static_cast<Eigen::Index>(n));
+  for (hsize_t i = 0; i < n; ++i) {
+    const auto index = static_cast<Eigen::Index>(i);
+    for (int k = 0; k < D; ++k) {
+      const double x = coordinates.values[i * position_columns + static_cast<hsize_t>(k)];
+      const double v = velocities.values[i * velocity_columns + static_cast<hsize_t>(k)];
+      if (!std::isfinite(x))
+        fail_row(f, coordinates.name, i, number_text(x), "positions must be finite");
+      // Inside the box: [lower, upper), the upper face being the lower one's periodic image.
+      if (x < ic.lower[k] || x >= ic.upper[k])
+        fail_row(f, coordinates.name, i,
+                 "at " + std::string("xyz").substr(static_cast<std::size_t>(k), 1) + " = " +
+                     number_text(x),
+                 "positions must lie in the box [" + number_text(ic.lower[k]) + ", " +
+                     number_text(ic.upper[k]) + ") given by Header/BoxSize");
+      if (!std::isfinite(v))
+        fail_row(f, velocities.name, i, number_text(v), "velocities must be finite");
+      p.position(k, index) = x;
+      p.velocity(k, index) = v;
+    }
+    const double m = masses.values[i], u = energies.values[i];
+    if (!(m > 0) || !std::isfinite(m))
+      fail_row(f, masses.name, i, number_text(m), "masses must be positive and finite");
+    if (!(u > 0) || !std::isfinite(u))
+      fail_row(f, energies.name, i, number_text(u),
+               "specific internal energies must be positive and finite");
+    p.mass[index] = m;
+    p.internal_energy[index] = u;
+  }
+
+  // Smoothing lengths: this code's own h exactly if the file is one of our
+  // snapshots, else SWIFT's h (SWIFT's ICs and snapshots), converted.
+  if (const auto own = first_present(f, part, {"CodeSmoothingLengths"})) {
+    const auto h = read_any_dataset<double>(f, part, *own);
+    check_rows<D>(f, h, n, false);
+    for (hsize_t i = 0; i < n; ++i) p.smoothing_length[static_cast<Eigen::Index>(i)] = h.values[i];
+    ic.has_smoothing_length = true;
+  } else if (const auto swift = first_present(f, part, {"SmoothingLength", "SmoothingLengths"})) {
+    const auto h = read_any_dataset<double>(f, part, *swift);
+    check_rows<D>(f, h, n, false);
+    for (hsize_t i = 0; i < n; ++i)
+      p.smoothing_length[static_cast<Eigen::Index>(i)] = h.values[i] / swift_h_per_h;
+    ic.has_smoothing_length = true;
+  }
+  if (ic.has_smoothing_length)
+    for (Eigen::Index i = 0; i < p.size(); ++i)
+      if (!(p.smoothing_length[i] > 0) || !std::isfinite(p.smoothing_length[i]))
+        fail_row(f, "PartType0/SmoothingLength", static_cast<hsize_t>(i),
+                 number_text(p.smoothing_length[i]),
+                 "smoothing lengths must be positive and finite");
+
+  if (const auto ids_name = first_present(f, part, {"ParticleIDs"})) {
+    const auto ids = read_any_dataset<std::int64_t>(f, part, *ids_name);
+    check_rows<D>(f, ids, n, false);
+    std::vector<std::pair<std::int64_t, hsize_t>> sorted;
+    sorted.reserve(static_cast<std::size_t>(n));
+    for (hsize_t i = 0; i < n; ++i) sorted.emplace_back(ids.values[i], i);
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t k = 1; k < sorted.size(); ++k)
+      if (sorted[k].first == sorted[k - 1].first)
+        fail_row(f, ids.name, std::max(sorted[k].second, sorted[k - 1].second),
+                 std::to_string(sorted[k].first),
+                 "particle IDs must be unique, and row " +
+                     std::to_string(std::min(sorted[k].second, sorted[k - 1].second)) +
+                     " has the same");
+    for (hsize_t i = 0; i < n; ++i) p.id[static_cast<Eigen::Index>(i)] = ids.values[i];
+  } else {
+    for (Eigen::Index i = 0; i < p.size(); ++i) p.id[i] = i;
+  }
+  return ic;
+}
+
 #define SPH_INSTANTIATE_SNAPSHOT(D)                                                       \
   template void write_snapshot<D>(const fs::path&, const Particles<D>&, const Domain<D>&, \
                                   const SnapshotInfo&);                                   \
-  template Snapshot<D> read_snapshot<D>(const fs::path&);
+  template Snapshot<D> read_snapshot<D>(const fs::path&);                                 \
+  template InitialConditions<D> read_initial_conditions<D>(const fs::path&, double);
 SPH_INSTANTIATE_SNAPSHOT(1)
 SPH_INSTANTIATE_SNAPSHOT(2)
 SPH_INSTANTIATE_SNAPSHOT(3)

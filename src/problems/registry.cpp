@@ -13,6 +13,7 @@ ProblemGenerator sound_wave_generator();
 ProblemGenerator uniform_box_generator();
 ProblemGenerator sedov_generator();
 ProblemGenerator noh_generator();
+ProblemGenerator file_generator();
 
 const std::vector<ProblemGenerator>& problem_generators() {
   static const std::vector<ProblemGenerator> generators{
@@ -21,6 +22,7 @@ const std::vector<ProblemGenerator>& problem_generators() {
       uniform_box_generator(),
       sedov_generator(),
       noh_generator(),
+      file_generator(),
   };
   return generators;
 }
