@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <regex>
 #include <sstream>
@@ -557,6 +558,57 @@ TEST_F(CliRun, XdmfDescribesEverySnapshotOfTheRun) {
   if (r.status == 77) GTEST_SKIP() << r.output;
   EXPECT_EQ(r.status, 0) << r.output;
   EXPECT_TRUE(contains(r.output, "snapshots.xmf: 2 grid(s)"));
+}
+
+// tools/sph_ascii.py: the columns splash reads, one row per particle.
+TEST_F(CliRun, AsciiExportHasTheLabelledColumnsAndOneRowPerParticle) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  using sph::testing_support::shell_quote;
+  const auto r = sph::testing_support::run_command(
+      sph::testing_support::python() + " " +
+      shell_quote(std::string(SPH_PYTHON_TOOLS) + "/sph_ascii.py") + " " +
+      shell_quote((out() / "snapshot_0001.h5").string()));
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream text(read_file(out() / "snapshot_0001.txt"));
+  std::string line;
+  std::vector<std::string> header;
+  int rows = 0;
+  while (std::getline(text, line)) {
+    if (line.rfind('#', 0) == 0) {
+      header.push_back(line);
+      continue;
+    }
+    std::istringstream row(line);
+    std::vector<double> values{std::istream_iterator<double>(row), std::istream_iterator<double>()};
+    EXPECT_EQ(values.size(), 8u) << line;
+    if (rows == 0) {
+      EXPECT_GT(values[3], 0.0) << "h";
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 90);
+  ASSERT_EQ(header.size(), 4u);
+  EXPECT_TRUE(contains(header[0], "1.00000000000000002e-02  time"));
+  EXPECT_TRUE(contains(header[3], "x  vx  m  h  rho  u  P  id"));
+}
+
+TEST_F(CliRun, SplashReadsTheAsciiExport) {
+  ASSERT_EQ(result().status, 0) << result().err;
+  using sph::testing_support::shell_quote;
+  if (std::system("command -v splash >/dev/null 2>&1") != 0)
+    GTEST_SKIP() << "splash is not installed (Debian package splash)";
+  const auto exported = sph::testing_support::run_command(
+      sph::testing_support::python() + " " +
+      shell_quote(std::string(SPH_PYTHON_TOOLS) + "/sph_ascii.py") + " " +
+      shell_quote((out() / "snapshot_0001.h5").string()));
+  ASSERT_EQ(exported.status, 0) << exported.output;
+  const auto r = sph::testing_support::run_command(
+      "cd " + shell_quote(out().string()) +
+      " && splash -ascii snapshot_0001.txt -x x -y rho -dev /null </dev/null");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(contains(r.output, "npts = 90, ncols = 8"));
+  EXPECT_TRUE(contains(r.output, "Assuming density in column  5, mass in  3, h in  4"));
+  EXPECT_TRUE(contains(r.output, "t =     0.01"));
 }
 
 TEST_F(CliRun, SceneFileIsTheResolvedScene) {
