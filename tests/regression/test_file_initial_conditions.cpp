@@ -102,14 +102,20 @@ void write_ic(const fs::path& path, const IcFile& ic) {
 }
 
 // A generator's particles in SWIFT's makeIC layout: float32 fields, IDs
-// from 1, SWIFT's h = 2 sigma times ours.
-IcFile swift_layout(const InitialState<1>& state, double swift_h_per_h) {
-  const Particles<1>& p = state.particles;
+// from 1, SWIFT's h = 2 sigma times ours, the box from 0.
+template <int D>
+IcFile swift_layout(const InitialState<D>& state, double swift_h_per_h) {
+  const Particles<D>& p = state.particles;
   IcFile ic;
-  ic.box = {state.domain.upper[0] - state.domain.lower[0]};
+  ic.dimension = {D};
+  ic.box.clear();
+  for (int k = 0; k < D; ++k) ic.box.push_back(state.domain.upper[k] - state.domain.lower[k]);
+  for (int k = D; k < 3 && D > 1; ++k) ic.box.push_back(1.0);  // SWIFT pads to three
   for (Eigen::Index i = 0; i < p.size(); ++i) {
-    ic.coordinates.insert(ic.coordinates.end(), {p.position(0, i) - state.domain.lower[0], 0, 0});
-    ic.velocities.insert(ic.velocities.end(), {static_cast<float>(p.velocity(0, i)), 0.f, 0.f});
+    for (int k = 0; k < 3; ++k) {
+      ic.coordinates.push_back(k < D ? p.position(k, i) - state.domain.lower[k] : 0.0);
+      ic.velocities.push_back(k < D ? static_cast<float>(p.velocity(k, i)) : 0.f);
+    }
     ic.masses.push_back(static_cast<float>(p.mass[i]));
     ic.internal_energies.push_back(static_cast<float>(p.internal_energy[i]));
     ic.smoothing_lengths.push_back(static_cast<float>(p.smoothing_length[i] * swift_h_per_h));
@@ -262,4 +268,31 @@ TEST(FileInitialConditions, MissingFileAndMissingKeyAreBadInput) {
   const std::string no_key =
       config_error_of([&] { generate_initial_state<1>(from_file(generated, "", folder.path())); });
   EXPECT_TRUE(contains(no_key, "problem.file is required"));
+}
+
+// The README's example scenes for SWIFT's Sod and Sedov ICs load and build
+// their particles from files of the layout SWIFT's makeIC.py scripts write.
+TEST(FileInitialConditions, ExampleScenesForSwiftsIcsBuildTheirParticles) {
+  TempFolder folder("file_ic_examples");
+  fs::create_directories(folder.path());
+  const fs::path examples = fs::path(SPH_SOURCE_DIR) / "docs" / "examples";
+  {
+    const InitialState<1> sod = generate_initial_state<1>(named_scene("sod", kSod));
+    const fs::path file = folder.path() / "sodShock.hdf5";
+    write_ic(file, swift_layout(sod, 1.0));
+    const Scene scene =
+        load_scene(examples / "swift_sod_1d.toml", {"problem.file=\"" + file.string() + "\""});
+    EXPECT_EQ(generate_initial_state<1>(scene).particles.size(), sod.particles.size());
+  }
+  {
+    const InitialState<3> sedov =
+        generate_initial_state<3>(named_scene("sedov", {"problem.resolution=8"}));
+    const fs::path file = folder.path() / "sedov.hdf5";
+    write_ic(file, swift_layout(sedov, 1.0));
+    const Scene scene =
+        load_scene(examples / "swift_sedov_3d.toml", {"problem.file=\"" + file.string() + "\""});
+    const InitialState<3> read = generate_initial_state<3>(scene);
+    EXPECT_EQ(read.particles.size(), 512);
+    EXPECT_TRUE(read.domain.upper == Vec<3>::Ones());
+  }
 }
