@@ -73,6 +73,9 @@ struct Field {
   // the run has them and read only when the file has them.
   bool optional = false;
   ReaderScale reader_scale = nullptr;
+  // Read instead in files of the earlier layout (HydroScheme without
+  // "Code kernel eta"), where this field had that name.
+  const char* earlier_name = nullptr;
 };
 
 // Adding a field to snapshots is one line here.
@@ -87,7 +90,7 @@ const std::vector<Field<D>>& field_table() {
       {"Masses", nullptr, "Particle masses", &P::mass, kMass},
       {"CodeSmoothingLengths", nullptr,
        "This code's smoothing length h (support radius H*h, HydroScheme); exact, for restarts",
-       &P::smoothing_length, kLength},
+       &P::smoothing_length, kLength, false, nullptr, "SmoothingLengths"},
       {"SmoothingLengths", nullptr,
        "SWIFT's smoothing length 2 sigma (support radius gamma*h, HydroScheme), as swiftsimio "
        "reads it",
@@ -969,14 +972,20 @@ Snapshot<D> read_snapshot(const fs::path& path) {
     n = f.read_attribute<std::int64_t>(h, "Header", "NumPart_ThisFile", 6).front();
     if (n < 0) f.fail("Header/NumPart_ThisFile[0] is negative");
   }
+  // Snapshots written before each reader got its own smoothing length held
+  // ours in SmoothingLengths and our eta in "Kernel eta"; they still read.
+  bool earlier_layout = false;
   {
     Hid g = f.open_group("HydroScheme");
     const hid_t h = g.get();
+    earlier_layout = H5Aexists(h, "Code kernel eta") <= 0;
     s.info.kernel_name = f.read_string(h, "HydroScheme", "Kernel function");
     s.info.kernel_support = f.read_scalar<double>(h, "HydroScheme", "Kernel support factor H");
-    s.info.kernel_standard_deviation =
-        f.read_scalar<double>(h, "HydroScheme", "Kernel standard deviation / h");
-    s.info.eta = f.read_scalar<double>(h, "HydroScheme", "Code kernel eta");
+    if (!earlier_layout)
+      s.info.kernel_standard_deviation =
+          f.read_scalar<double>(h, "HydroScheme", "Kernel standard deviation / h");
+    s.info.eta =
+        f.read_scalar<double>(h, "HydroScheme", earlier_layout ? "Kernel eta" : "Code kernel eta");
     s.info.gamma = f.read_scalar<double>(h, "HydroScheme", "Adiabatic index");
   }
   {
@@ -999,6 +1008,8 @@ Snapshot<D> read_snapshot(const fs::path& path) {
     for (const Field<D>& field : field_table<D>()) {
       if (field.reader_scale != nullptr) continue;  // a copy for readers; the exact value is read
       if (field.optional && H5Lexists(g.get(), field.name, H5P_DEFAULT) <= 0) continue;
+      const char* name =
+          earlier_layout && field.earlier_name != nullptr ? field.earlier_name : field.name;
       std::visit(
           [&](auto member) {
             auto& a = p.*member;
@@ -1006,10 +1017,10 @@ Snapshot<D> read_snapshot(const fs::path& path) {
             if constexpr (!std::is_same_v<Array, VecArray<D>>) a.resize(n);
             if constexpr (std::is_same_v<Array, VecArray<D>>) {
               Eigen::Matrix<double, 3, Eigen::Dynamic> full(3, n);
-              f.read_dataset(g.get(), "PartType0", field.name, full.data(), rows, 3);
+              f.read_dataset(g.get(), "PartType0", name, full.data(), rows, 3);
               a = full.template topRows<D>();
             } else {
-              f.read_dataset(g.get(), "PartType0", field.name, a.data(), rows, 1);
+              f.read_dataset(g.get(), "PartType0", name, a.data(), rows, 1);
             }
           },
           field.member);

@@ -481,3 +481,41 @@ TEST(SnapshotLayout, ProvenanceIsInTheCodeGroup) {
             sph::provenance().git_revision);
   EXPECT_FALSE(sph::provenance().git_revision.empty());
 }
+
+TEST(SnapshotRead, EarlierLayoutWithOurHInSmoothingLengthsStillReads) {
+  // Before each reader had its own smoothing length, SmoothingLengths held
+  // this code's h and HydroScheme "Kernel eta" our eta: turn a snapshot into
+  // that layout and read it back.
+  TempDir dir;
+  const fs::path path = dir.path() / "snapshot_0003.h5";
+  const auto domain = make_domain<2>();
+  const auto particles = make_particles<2>(8, domain);
+  auto info = make_info();
+  info.kernel_standard_deviation = 0.562429;  // SWIFT's h and eta differ from ours by 1.12
+  sph::write_snapshot(path, particles, domain, info);
+  {
+    H5File file(path, H5F_ACC_RDWR);
+    ASSERT_GE(file.id, 0);
+    ASSERT_GE(H5Ldelete(file.id, "PartType0/CodeSmoothingLengths", H5P_DEFAULT), 0);
+    ASSERT_GE(H5Adelete_by_name(file.id, "HydroScheme", "Code kernel eta", H5P_DEFAULT), 0);
+    const hid_t d = H5Dopen2(file.id, "PartType0/SmoothingLengths", H5P_DEFAULT);
+    H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
+             particles.smoothing_length.data());
+    H5Dclose(d);
+    // Recreated, not rewritten: HDF5 1.10 cannot find an attribute to write
+    // in dense storage after another was deleted ("can't locate open attribute").
+    ASSERT_GE(H5Adelete_by_name(file.id, "HydroScheme", "Kernel eta", H5P_DEFAULT), 0);
+    const double eta = 1.2;
+    const hid_t space = H5Screate(H5S_SCALAR);  // the earlier layout's scalars
+    const hid_t a = H5Acreate_by_name(file.id, "HydroScheme", "Kernel eta", H5T_IEEE_F64LE, space,
+                                      H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    ASSERT_GE(a, 0);
+    EXPECT_GE(H5Awrite(a, H5T_NATIVE_DOUBLE, &eta), 0);
+    H5Aclose(a);
+    H5Sclose(space);
+  }
+  const auto s = sph::read_snapshot<2>(path);
+  expect_bitwise_equal(particles.smoothing_length, s.particles.smoothing_length,
+                       "smoothing_length");
+  EXPECT_EQ(s.info.eta, 1.2);
+}
