@@ -1052,14 +1052,13 @@ InitialConditions<D> read_initial_conditions(const fs::path& path, double swift_
       f.fail(
           "Header/BoxSize is missing; it must be the box's edge length, one number or one "
           "per axis");
+    // One number is a cube (GADGET); SWIFT writes three (or one in 1D).
+    if (box->size() != 1 && box->size() < static_cast<std::size_t>(D))
+      f.fail("Header/BoxSize has " + std::to_string(box->size()) + " values; it needs 1 or " +
+             std::to_string(D));
     const auto lower = header_values(f, h, "BoxLower");
     for (int k = 0; k < D; ++k) {
-      // One number is a cube (GADGET); SWIFT writes three (or one in 1D).
-      const double size =
-          box->size() == 1 ? box->front() : (*box)[std::min<std::size_t>(k, box->size() - 1)];
-      if (box->size() != 1 && box->size() < static_cast<std::size_t>(D))
-        f.fail("Header/BoxSize has " + std::to_string(box->size()) + " values; it needs 1 or " +
-               std::to_string(D));
+      const double size = box->size() == 1 ? box->front() : (*box)[static_cast<std::size_t>(k)];
       if (!(size > 0) || !std::isfinite(size))
         f.fail("Header/BoxSize[" + std::to_string(k) + "] is " + number_text(size) +
                "; it must be positive and finite");
