@@ -97,6 +97,27 @@ template <int D>
 VecArray<D> regular_lattice(const Vec<D>& lower, const Vec<D>& upper,
                             const Eigen::Matrix<int, D, 1>& counts);
 
+// Crystal lattices: a box of `cells` unit cells per axis, every cell holding
+// the same basis points. cubic has one point per cell; bcc two (body-centred);
+// close_packed is hexagonal in 2D (cell 1 x sqrt(3), two points) and
+// face-centred cubic in 3D (four points). Every kind puts its points in
+// lattice_layers_per_cell evenly spaced layers along each axis; in 1D all
+// kinds are the same uniform lattice. A lattice stretched along one axis (a
+// 1D wave on a multi-D lattice) keeps its SPH density estimate far better as
+// bcc or close_packed than as cubic: at a stretch of 2.5 the cubic spline at
+// eta 1.2 over-estimates density by 11% on a cubic lattice and by 0.1% on bcc.
+enum class Lattice { cubic, bcc, close_packed };
+const std::vector<std::string>& lattice_names();  // in the order of the enum
+Lattice lattice_from_name(const std::string& name);
+int lattice_layers_per_cell(Lattice lattice, int dimension);
+int lattice_points_per_cell(Lattice lattice, int dimension);
+// Cell edge along each axis in units of the edge along x (isotropic cells).
+template <int D>
+Vec<D> lattice_cell_aspect(Lattice lattice);
+template <int D>
+VecArray<D> crystal_lattice(Lattice lattice, const Vec<D>& lower, const Vec<D>& upper,
+                            const Eigen::Matrix<int, D, 1>& cells);
+
 // Moves every particle by a uniform random offset of up to `fraction` of
 // `spacing` per axis (fixed seed), then wraps into the domain.
 template <int D>

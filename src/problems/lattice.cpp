@@ -1,6 +1,9 @@
 // Lattice and jitter helpers shared by the generators.
+#include <cmath>
 #include <random>
+#include <stdexcept>
 
+#include "sph/choices.hpp"
 #include "sph/problems.hpp"
 
 namespace sph {
@@ -23,6 +26,62 @@ VecArray<D> regular_lattice(const Vec<D>& lower, const Vec<D>& upper,
   return x;
 }
 
+const std::vector<std::string>& lattice_names() {
+  static const std::vector<std::string> names{"cubic", "bcc", "close_packed"};
+  return names;
+}
+
+Lattice lattice_from_name(const std::string& name) {
+  return choice_from_name<Lattice>(lattice_names(), name, "lattice");
+}
+
+int lattice_layers_per_cell(Lattice lattice, int dimension) {
+  return dimension == 1 || lattice == Lattice::cubic ? 1 : 2;
+}
+
+int lattice_points_per_cell(Lattice lattice, int dimension) {
+  if (dimension == 1 || lattice == Lattice::cubic) return 1;
+  return lattice == Lattice::close_packed && dimension == 3 ? 4 : 2;
+}
+
+template <int D>
+Vec<D> lattice_cell_aspect(Lattice lattice) {
+  Vec<D> aspect = Vec<D>::Ones();
+  if (D == 2 && lattice == Lattice::close_packed) aspect[D - 1] = std::sqrt(3.0);
+  return aspect;
+}
+
+namespace {
+
+// Fractional positions of the basis points inside one cell.
+template <int D>
+std::vector<Vec<D>> lattice_basis(Lattice lattice) {
+  if (D == 1 || lattice == Lattice::cubic) return {Vec<D>::Constant(0.5)};
+  if (lattice == Lattice::bcc || D == 2) return {Vec<D>::Constant(0.25), Vec<D>::Constant(0.75)};
+  // Face-centred cubic: a corner point and the three face centres.
+  std::vector<Vec<D>> basis(4, Vec<D>::Constant(0.25));
+  for (int k = 0; k < D; ++k)
+    for (int other = 0; other < D; ++other)
+      if (other != k) basis[k + 1][other] = 0.75;
+  return basis;
+}
+
+}  // namespace
+
+template <int D>
+VecArray<D> crystal_lattice(Lattice lattice, const Vec<D>& lower, const Vec<D>& upper,
+                            const Eigen::Matrix<int, D, 1>& cells) {
+  const VecArray<D> corners = regular_lattice<D>(lower, upper, cells);
+  const Vec<D> cell = (upper - lower).cwiseQuotient(cells.template cast<double>());
+  const std::vector<Vec<D>> basis = lattice_basis<D>(lattice);
+  VecArray<D> x(D, corners.cols() * static_cast<Eigen::Index>(basis.size()));
+  Eigen::Index n = 0;
+  for (Eigen::Index c = 0; c < corners.cols(); ++c)
+    for (const Vec<D>& b : basis)  // regular_lattice gives cell centres
+      x.col(n++) = corners.col(c) + (b - Vec<D>::Constant(0.5)).cwiseProduct(cell);
+  return x;
+}
+
 template <int D>
 void jitter_positions(Particles<D>& p, const Domain<D>& domain, double fraction, double spacing,
                       long seed) {
@@ -40,7 +99,10 @@ void jitter_positions(Particles<D>& p, const Domain<D>& domain, double fraction,
 #define SPH_INSTANTIATE(D)                                                                   \
   template VecArray<D> regular_lattice<D>(const Vec<D>&, const Vec<D>&,                      \
                                           const Eigen::Matrix<int, D, 1>&);                  \
-  template void jitter_positions<D>(Particles<D>&, const Domain<D>&, double, double, long);
+  template void jitter_positions<D>(Particles<D>&, const Domain<D>&, double, double, long); \
+  template Vec<D> lattice_cell_aspect<D>(Lattice);                                          \
+  template VecArray<D> crystal_lattice<D>(Lattice, const Vec<D>&, const Vec<D>&,            \
+                                          const Eigen::Matrix<int, D, 1>&);
 SPH_INSTANTIATE(1)
 SPH_INSTANTIATE(2)
 SPH_INSTANTIATE(3)

@@ -10,6 +10,8 @@
 // along-tube spacing makes up the rest of the density ratio exactly. When the
 // resolution cannot give both densities exactly, the scene is rejected with
 // the resolutions that would.
+#include <array>
+#include <optional>
 #include <cmath>
 #include <sstream>
 
@@ -24,15 +26,22 @@ namespace sph {
 namespace {
 
 struct TubeLayout {
-  double length, interface, dx_left;
-  int layers_left, layers_right;
-  long count_left, count_right;  // along the tube, per state
-  double width;                  // transverse box size
+  double length, interface;
+  Lattice lattice = Lattice::cubic;
+  std::array<double, 3> cell_left, cell_right;  // cell edges per axis (only the first D used)
+  int cells_across_left, cells_across_right;
+  long cells_along_left, cells_along_right;  // along the tube, per state
+  double width;                              // transverse box size
   analytic::GasState left, right;
 };
 
 analytic::GasState state_from(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
 
+// Equal-mass particles on the same kind of lattice on both sides, each as
+// nearly isotropic as whole numbers of cells allow: the thin state's cells
+// are the dense state's scaled by ratio^(1/D) (SWIFT's and Phantom's layout),
+// rounded to whole cells across the tube; the along-tube cell makes up the
+// rest of the density ratio exactly.
 template <int D>
 TubeLayout layout(const Scene& s) {
   const Config& c = s.config;
@@ -41,6 +50,7 @@ TubeLayout layout(const Scene& s) {
   t.interface = c.real("problem.interface");
   t.left = state_from(c.real_list("problem.left"));
   t.right = state_from(c.real_list("problem.right"));
+  t.lattice = lattice_from_name(c.string("problem.lattice"));
   for (const auto& [key, state] : {std::pair{"problem.left", t.left}, std::pair{"problem.right", t.right}}) {
     if (!(state.density > 0.0) || state.pressure < 0.0) {
       std::ostringstream out;
@@ -57,49 +67,139 @@ TubeLayout layout(const Scene& s) {
   const double rho_dense = left_denser ? t.left.density : t.right.density;
   const double rho_thin = left_denser ? t.right.density : t.left.density;
   const double ratio = rho_dense / rho_thin;
-  const double dx = 1.0 / s.resolution;  // densest region's spacing
+  const int per_cell = lattice_layers_per_cell(t.lattice, D);
+  const Vec<D> aspect = lattice_cell_aspect<D>(t.lattice);
+  // resolution = lattice layers per unit length along the tube (dense state).
+  const double cell_x = per_cell / s.resolution;
   const int layers = static_cast<int>(c.integer("problem.transverse_layers"));
-  int layers_thin = D == 1 ? 1 : std::max(1, static_cast<int>(std::lround(layers / std::pow(ratio, 1.0 / D))));
-  const double transverse_ratio = D == 1 ? 1.0 : static_cast<double>(layers) / layers_thin;
+  if (D > 1 && layers % per_cell != 0)
+    throw ConfigError(s.source + ": problem.transverse_layers = " + std::to_string(layers) +
+                      " must be a multiple of " + std::to_string(per_cell) + " for problem.lattice = \"" +
+                      c.string("problem.lattice") + "\" (whole cells across the tube)");
+  const int cells = D == 1 ? 1 : layers / per_cell;
+  const int cells_thin =
+      D == 1 ? 1 : std::max(1, static_cast<int>(std::lround(cells / std::pow(ratio, 1.0 / D))));
+  const double transverse_ratio = D == 1 ? 1.0 : static_cast<double>(cells) / cells_thin;
   const double along_ratio = ratio / std::pow(transverse_ratio, D - 1);
   const double extent_dense = 2.0 * (left_denser ? t.interface : t.length - t.interface);
   const double extent_thin = 2.0 * (left_denser ? t.length - t.interface : t.interface);
-  const double n_dense = extent_dense / dx;
-  const double n_thin = extent_thin / (dx * along_ratio);
+  const double n_dense = extent_dense / cell_x;
+  const double n_thin = extent_thin / (cell_x * along_ratio);
   auto whole = [](double x) { return std::abs(x - std::round(x)) < 1e-6 * std::max(1.0, x); };
   if (!whole(n_dense) || !whole(n_thin) || std::round(n_thin) < 1) {
     std::ostringstream out;
     out << s.source << ": problem.resolution = " << s.resolution << " gives " << n_dense
-        << " and " << n_thin << " particles along the two states; both must be whole numbers "
+        << " and " << n_thin << " lattice cells along the two states; both must be whole numbers "
         << "for equal-mass particles with the exact densities " << rho_dense << " and "
         << rho_thin << ". Pick a resolution that makes "
-        << extent_dense << " * resolution and " << extent_thin << " * resolution / "
-        << along_ratio << " whole";
+        << extent_dense << " * resolution / " << per_cell << " and " << extent_thin
+        << " * resolution / " << per_cell * along_ratio << " whole";
     if (D > 1) out << " (or change problem.transverse_layers)";
     throw ConfigError(out.str());
   }
+  const double width = cells * cell_x * (D > 1 ? aspect[D - 1] : 1.0);
+  t.width = width;
+  std::array<double, 3> cell_dense, cell_thin;
+  cell_dense.fill(width / cells);
+  cell_thin.fill(width / cells_thin);
+  cell_dense[0] = cell_x;
+  cell_thin[0] = cell_x * along_ratio;
   if (D > 1) {
     // Minimum image: the support of the thinnest state's h must fit in half
     // the periodic width of the tube.
     const double support = Kernel::from_name(s.kernel_name, D).support();
-    const double h_thin = s.eta * std::pow(std::pow(dx, D) * ratio, 1.0 / D);
-    const double width = layers * dx;
+    double volume_thin = 1.0;
+    for (int k = 0; k < D; ++k) volume_thin *= cell_thin[k];
+    const double h_thin =
+        s.eta * std::pow(volume_thin / lattice_points_per_cell(t.lattice, D), 1.0 / D);
     if (support * h_thin > 0.5 * width) {
       std::ostringstream out;
       out << s.source << ": the tube is too narrow for the kernel: problem.transverse_layers = "
           << layers << " gives a width of " << width << " but the low-density state's support "
           << support * h_thin << " needs at least twice that; use problem.transverse_layers >= "
-          << static_cast<int>(std::ceil(2.0 * support * h_thin / dx));
+          << per_cell * static_cast<int>(std::ceil(2.0 * support * h_thin / (width / cells)));
       throw ConfigError(out.str());
     }
   }
-  t.dx_left = dx;
-  t.layers_left = left_denser ? layers : layers_thin;
-  t.layers_right = left_denser ? layers_thin : layers;
-  t.count_left = std::lround(left_denser ? n_dense : n_thin);
-  t.count_right = std::lround(left_denser ? n_thin : n_dense);
-  t.width = layers * dx;
+  t.cell_left = left_denser ? cell_dense : cell_thin;
+  t.cell_right = left_denser ? cell_thin : cell_dense;
+  t.cells_across_left = left_denser ? cells : cells_thin;
+  t.cells_across_right = left_denser ? cells_thin : cells;
+  t.cells_along_left = std::lround(left_denser ? n_dense : n_thin);
+  t.cells_along_right = std::lround(left_denser ? n_thin : n_dense);
   return t;
+}
+
+// The states on each side of every wave: for each interval between wave
+// edges where the exact solution is constant (the two star regions and the
+// undisturbed states), the signed relative error of the mean density and
+// pressure of the particles in it, one kernel support (of the largest h
+// there, and the central half at most) in from each edge so that the smeared
+// waves themselves are left out. An L1 norm alone can hide a wrong star state (a pressure jump across
+// the contact); these cannot. A plateau too narrow to measure at this
+// resolution gives no metric.
+template <int D>
+void add_plateau_metrics(Comparison& c, const analytic::RiemannSolver& exact,
+                         const Particles<D>& p, double x0, double time, double lo, double hi,
+                         double support) {
+  if (exact.vacuum()) return;
+  std::vector<double> edges{lo};
+  for (double speed : exact.wave_speeds()) {
+    const double x = x0 + speed * time;
+    if (x > lo && x < hi) edges.push_back(x);
+  }
+  edges.push_back(hi);
+  const double u_star = exact.star_velocity();
+  std::optional<double> star_left, star_right;
+  for (std::size_t k = 0; k + 1 < edges.size(); ++k) {
+    const double a = edges[k], b = edges[k + 1];
+    const analytic::GasState ea = exact.sample((a - x0) / time + 1e-12);
+    const analytic::GasState eb = exact.sample((b - x0) / time - 1e-12);
+    const bool constant = std::abs(ea.density - eb.density) <= 1e-12 * ea.density &&
+                          std::abs(ea.pressure - eb.pressure) <= 1e-12 * std::max(ea.pressure, 1e-300);
+    if (!constant || !(ea.pressure > 0.0)) continue;
+    double h_max = 0.0;
+    for (Eigen::Index i = 0; i < p.size(); ++i)
+      if (p.position(0, i) > a && p.position(0, i) < b)
+        h_max = std::max(h_max, p.smoothing_length[i]);
+    // Interior edges are smeared waves; lo and hi already carry their margins.
+    // The central half of a plateau, and at least one support from a wave:
+    // a smeared wave's tail decays over a few h, so as h / width falls with
+    // resolution the measured mean converges to the exact state.
+    const double margin = std::max(support * h_max, 0.25 * (b - a));
+    const double from = k == 0 ? a : a + margin;
+    const double to = k + 2 == edges.size() ? b : b - margin;
+    double rho = 0.0, pressure = 0.0;
+    long n = 0;
+    for (Eigen::Index i = 0; i < p.size(); ++i) {
+      const double x = p.position(0, i);
+      if (x < from || x > to) continue;
+      rho += p.density[i];
+      pressure += p.pressure[i];
+      ++n;
+    }
+    if (n == 0) continue;
+    rho /= n;
+    pressure /= n;
+    const double xi_mid = (0.5 * (a + b) - x0) / time;
+    const bool touches_contact_right = std::abs(x0 + u_star * time - b) < 1e-12 * std::max(1.0, b);
+    const bool touches_contact_left = std::abs(x0 + u_star * time - a) < 1e-12 * std::max(1.0, a);
+    std::string name = xi_mid < u_star ? "left" : "right";
+    if (touches_contact_right) name = "star_left";
+    if (touches_contact_left) name = "star_right";
+    if (name == "star_left") star_left = pressure;
+    if (name == "star_right") star_right = pressure;
+    std::ostringstream where;
+    where << " over " << n << " particles in " << from << " <= x <= " << to;
+    c.metrics.push_back({name + "_density_error", rho / ea.density - 1.0,
+                         "(mean density - exact) / exact in the " + name + " state" + where.str()});
+    c.metrics.push_back({name + "_pressure_error", pressure / ea.pressure - 1.0,
+                         "(mean pressure - exact) / exact in the " + name + " state" + where.str()});
+  }
+  if (star_left && star_right)
+    c.metrics.push_back({"contact_pressure_jump", (*star_right - *star_left) / exact.star_pressure(),
+                         "(mean P right of the contact - left of it) / exact p*: 0 when the "
+                         "pressure is continuous, as it must be"});
 }
 
 struct ShockTube {
@@ -112,8 +212,12 @@ struct ShockTube {
         real_list_key("problem.right", "[0.125, 0.0, 0.1]", "right state (density, velocity, pressure)", 3),
         positive_key("problem.length", 1.0, "tube length L; the box is the double tube [0, 2L)"),
         positive_key("problem.interface", 0.5, "position of the discontinuity in (0, L)"),
-        integer_key("problem.transverse_layers", 16,
+        integer_key("problem.transverse_layers", 20,
                     "2D/3D: lattice layers of the denser state across the tube (periodic)", 1, 1000),
+        string_key("problem.lattice", "bcc",
+                   "2D/3D: lattice of both states (bcc keeps its density estimate when a 1D "
+                   "wave stretches it; cubic does not)",
+                   lattice_names()),
     };
   }
 
@@ -135,9 +239,9 @@ struct ShockTube {
       lower[0] = side == 0 ? -x0 : x0;
       upper[0] = side == 0 ? x0 : 2.0 * t.length - x0;
       Eigen::Matrix<int, D, 1> counts;
-      counts.setConstant(side == 0 ? t.layers_left : t.layers_right);
-      counts[0] = static_cast<int>(side == 0 ? t.count_left : t.count_right);
-      blocks.push_back(regular_lattice<D>(lower, upper, counts));
+      counts.setConstant(side == 0 ? t.cells_across_left : t.cells_across_right);
+      counts[0] = static_cast<int>(side == 0 ? t.cells_along_left : t.cells_along_right);
+      blocks.push_back(crystal_lattice<D>(t.lattice, lower, upper, counts));
       states.push_back(side == 0 ? &t.left : &t.right);
     }
     const Eigen::Index n = blocks[0].cols() + blocks[1].cols();
@@ -161,7 +265,7 @@ struct ShockTube {
         p.smoothing_length[i] = s.eta * std::pow(mass / st.density, 1.0 / D);
       }
     }
-    jitter_positions(p, out.domain, s.jitter, t.dx_left, s.seed);
+    jitter_positions(p, out.domain, s.jitter, 1.0 / s.resolution, s.seed);
     return out;
   }
 
@@ -211,6 +315,7 @@ struct ShockTube {
     std::ostringstream region;
     region << count << " particles with " << lo << " <= x <= " << hi;
     c.region = region.str();
+    if (time > 0) add_plateau_metrics(c, exact, p, x0, time, lo, hi, Kernel::from_name(s.kernel_name, D).support());
     const char* names[3] = {"density", "velocity", "pressure"};
     for (int q = 0; q < 3; ++q) {
       const double l1 = count ? err[q] / count : std::nan("");

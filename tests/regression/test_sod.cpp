@@ -7,10 +7,11 @@
 // five particle spacings of the low-density state (8 / resolution): what a
 // working SPH scheme with artificial viscosity and conductivity does. Shocks
 // limit SPH to first order at best, so doubling the resolution must cut the
-// error by at least a quarter (measured: by 44%). The 3D tube (cubic lattice,
-// 16 layers across) has the lattice noise the field notes describe and is
-// allowed seven spacings.
+// error by at least a quarter (measured: by 44%).
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <iostream>
 
 #include "../support/scene_runner.hpp"
 
@@ -43,16 +44,55 @@ TEST(SodRegression, OneDimensionalErrorIsBoundedAndConverges) {
   }
 }
 
-TEST(SodRegression, ThreeDimensionalTubePassesALooserBound) {
-  const RunResult r = run_sod({"problem.dimension=3", "problem.resolution=32"}, "3d");
-  const double e = metric(r, "L1_density");
-  std::cout << "[sod 3D] L1 density " << e << " (res 32, " << r.particles << " particles)\n";
-  // In 3D the low-density spacing is 2 / resolution; smearing over seven of
-  // them (lattice noise costs more than in 1D) gives 0.30 * 7 * 2/32 / 4.
-  EXPECT_LT(e, 0.033);
-  EXPECT_LT(r.energy_error, 1e-3);
-  EXPECT_LT(r.momentum_error, 1e-12);
+// Multi-D tubes: the states on each side of every wave, not only a norm. A
+// cubic lattice stretched along x by the rarefaction (2.35x in the left star
+// region) loses its SPH density estimate (+7% at that stretch for the cubic
+// spline), so the gas stopped expanding early: the left star pressure came
+// out 30% high, the right one 10% low, a 42% jump across a contact where the
+// exact pressure is continuous (6% in 2D), at every resolution. The bcc
+// lattice (and the kernel's default eta) keeps the estimate within 0.3% at
+// any stretch, so the remaining errors are the smeared waves' tails, which
+// fall with resolution.
+//
+// Bounds. Each plateau is measured over its central half, at least one
+// kernel support from a wave (shock_tube.cpp). The pressure must be
+// continuous across the contact to 2% (a third of the 2D defect, a twentieth
+// of the 3D one), each star state and the undisturbed state ahead of the
+// shock within 3% at both resolutions, and the largest of those errors must
+// shrink when the resolution doubles, as must L1 (by a quarter, as in 1D).
+void check_multi_d_tube(int dimension, int coarse_resolution) {
+  const std::string d = "problem.dimension=" + std::to_string(dimension);
+  double previous_worst = 1.0, previous_l1 = 1.0;
+  for (int resolution : {coarse_resolution, 2 * coarse_resolution}) {
+    const std::string tag = std::to_string(dimension) + "d_" + std::to_string(resolution);
+    const RunResult r = run_sod({d, "problem.resolution=" + std::to_string(resolution)}, tag);
+    const double jump = metric(r, "contact_pressure_jump");
+    const double l1 = metric(r, "L1_density");
+    double worst = 0.0;
+    std::cout << "[sod " << dimension << "D res " << resolution << ", " << r.particles
+              << " particles] L1 density " << l1 << ", contact pressure jump " << jump;
+    for (const char* name : {"star_left_pressure_error", "star_left_density_error",
+                             "star_right_pressure_error", "star_right_density_error",
+                             "right_pressure_error", "right_density_error"}) {
+      const double e = metric(r, name);
+      std::cout << ", " << name << " " << e;
+      EXPECT_LT(std::abs(e), 0.03) << name << " at resolution " << resolution;
+      worst = std::max(worst, std::abs(e));  // a missing (NaN) metric fails above
+    }
+    std::cout << "\n";
+    EXPECT_LT(std::abs(jump), 0.02) << "at resolution " << resolution;
+    EXPECT_LT(worst, previous_worst) << "at resolution " << resolution;
+    EXPECT_LT(l1, 0.75 * previous_l1) << "at resolution " << resolution;
+    EXPECT_LT(r.energy_error, 1e-3);
+    EXPECT_LT(r.momentum_error, 1e-12);
+    previous_worst = worst;
+    previous_l1 = l1;
+  }
 }
+
+TEST(SodRegression, TwoDimensionalTubeHasTheExactStarStates) { check_multi_d_tube(2, 192); }
+
+TEST(SodRegression, ThreeDimensionalTubeHasTheExactStarStates) { check_multi_d_tube(3, 96); }
 
 TEST(SodRegression, ArkodeMatchesLeapfrogAndItsEnergyErrorFallsWithRtol) {
   const RunResult leapfrog = run_sod({"problem.resolution=200"}, "lf");
