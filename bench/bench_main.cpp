@@ -186,14 +186,17 @@ void BM_Forces(benchmark::State& state) {
   RightHandSide<3> rhs(l.domain, l.kernel, DensitySettings{}, EquationOfState{}, effects);
   rhs.evaluate(p);  // density, EOS, neighbours, forces: fills every field
   PairEffectInputs inputs;
-  ScalarArray alpha;
+  ScalarArray alpha, alpha_u;
   if (effects.viscosity) {
     allocate_effect_fields(p, effects);
     effective_viscosity(p, effects.viscosity_settings, alpha);
     inputs.alpha = &alpha;
     inputs.beta = effects.viscosity_settings.beta;
   }
-  if (effects.conductivity) inputs.alpha_u = effects.conductivity_settings.alpha_u;
+  if (effects.conductivity) {
+    effective_conductivity(p, effects, alpha_u);
+    inputs.alpha_u = &alpha_u;
+  }
   const NeighbourList& neighbours = rhs.neighbours();
   double total_ns = 0.0;
   for (auto _ : state) {

@@ -3,6 +3,8 @@
 #include <Eigen/Geometry>
 #include <omp.h>
 
+#include <cmath>
+
 namespace sph {
 
 namespace {
@@ -13,7 +15,7 @@ namespace {
 //      v_sig = ½ (c_i + c_j - β w_ij),  α_ij = ½ (α_i + α_j),
 //    with the kernel gradient averaged over h_i and h_j; heating ½ Π v_ij·∇W̄.
 //  - artificial conductivity: Price (2008, J. Comput. Phys. 227, 10040) eq. 28,
-//      du_i += Σ_j m_j α_u v_sig^u (u_i - u_j) / ρ̄_ij  r̂_ij·∇W̄_ij,
+//      du_i += Σ_j m_j α_u,ij v_sig^u (u_i - u_j) / ρ̄_ij  r̂_ij·∇W̄_ij,  α_u,ij = ½(α_u,i + α_u,j),
 //      v_sig^u = sqrt(|P_i - P_j| / ρ̄_ij).
 template <int D, bool Viscosity, bool Conductivity>
 void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
@@ -23,8 +25,8 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   // Time-step signal speed: at least the viscosity's own (β/2 per unit of
   // approach speed), and never less than Phantom's c + 2|w|.
   const double approach_factor = std::max(2.0, 0.5 * beta);
-  const double alpha_u = inputs.alpha_u;
   const ScalarArray* alpha = inputs.alpha;
+  const ScalarArray* alpha_u = inputs.alpha_u;
   // Per-particle factors computed once, not once per pair: 1/h and
   // P/(Ω ρ²) (the pair loop then has a single division, 1/r).
   const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
@@ -45,8 +47,9 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
     const double ci = p.sound_speed[i];
     const double ui = p.internal_energy[i];
     const double Pi = p.pressure[i];
-    double alphai = 0.0;
+    double alphai = 0.0, alpha_ui = 0.0;
     if constexpr (Viscosity) alphai = (*alpha)[i];
+    if constexpr (Conductivity) alpha_ui = (*alpha_u)[i];
     Vec<D> acc = Vec<D>::Zero();
     double du = 0.0;
     double vsig_max = ci;
@@ -83,7 +86,8 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
         }
         if constexpr (Conductivity) {
           const double vsig_u = std::sqrt(std::abs(Pi - p.pressure[j]) / rho_mean);
-          du += mj * alpha_u * vsig_u * (ui - p.internal_energy[j]) / rho_mean * F_mean * r;
+          const double alpha_uij = 0.5 * (alpha_ui + (*alpha_u)[j]);
+          du += mj * alpha_uij * vsig_u * (ui - p.internal_energy[j]) / rho_mean * F_mean * r;
         }
       }
     }
@@ -111,17 +115,22 @@ void compute_forces(Particles<D>& p, const Domain<D>& domain, const Kernel& kern
 
 template <int D>
 void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
-                                const NeighbourList& list) {
+                                const NeighbourList& list, const GradientRequest& request) {
   const Eigen::Index n = p.size();
   p.velocity_divergence.resize(n);
   p.velocity_curl.resize(n);
+  ScalarArray shear_squared;
+  if (request.cullen_dehnen_limiter) shear_squared.resize(n);
+  if (request.energy_laplacian) p.energy_laplacian.resize(n);
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < n; ++i) {
     const Vec<D> xi = p.position.col(i);
     const Vec<D> vi = p.velocity.col(i);
     const double hi_inv = 1.0 / p.smoothing_length[i];
-    double div = 0.0;
+    const double ui = p.internal_energy[i];
+    double div = 0.0, laplacian = 0.0;
     Eigen::Vector3d curl = Eigen::Vector3d::Zero();
+    Eigen::Matrix<double, D, D> gradient = Eigen::Matrix<double, D, D>::Zero();  // Σ m F v_ij dxᵀ
     for (std::int64_t s = list.offset[i]; s < list.offset[i + 1]; ++s) {
       const std::int32_t j = list.index[s];
       const Vec<D> dx = domain.separation(xi, p.position.col(j));
@@ -134,10 +143,46 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
         b.head<D>() = dx;
         curl += p.mass[j] * F * a.cross(b);
       }
+      if (request.cullen_dehnen_limiter) gradient.noalias() += (p.mass[j] * F) * vij * dx.transpose();
+      // Brookshaw (1985): ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij.
+      if (request.energy_laplacian)
+        laplacian += p.mass[j] / p.density[j] * (ui - p.internal_energy[j]) * F;
     }
     const double norm = 1.0 / (p.omega[i] * p.density[i]);
     p.velocity_divergence[i] = -norm * div;
     p.velocity_curl[i] = norm * curl.norm();
+    if (request.cullen_dehnen_limiter) {
+      // Traceless symmetric part of ∂v_a/∂x_b = -norm Σ m F (v_ij)_a dx_b.
+      const Eigen::Matrix<double, D, D> V = -norm * gradient;
+      Eigen::Matrix<double, D, D> S = 0.5 * (V + V.transpose());
+      S.diagonal().array() -= V.trace() / D;
+      shear_squared[i] = S.squaredNorm();
+    }
+    if (request.energy_laplacian) p.energy_laplacian[i] = 2.0 * laplacian;
+  }
+  if (!request.cullen_dehnen_limiter) return;
+  // Cullen & Dehnen (2010) eq. 18: ξ_i = |2(1-R_i)⁴ ∇·v_i|² / (|2(1-R_i)⁴ ∇·v_i|² + S_i:S_i),
+  // R_i = Σ_j sign(∇·v_j) m_j W_ij / ρ_i (self included): near 1 where all
+  // neighbours converge (a shock), so shear flows alone do not raise α.
+  p.viscosity_limiter.resize(n);
+#pragma omp parallel for schedule(dynamic, 64)
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Vec<D> xi = p.position.col(i);
+    const double hi_inv = 1.0 / p.smoothing_length[i];
+    auto sign = [&](Eigen::Index k) { return p.velocity_divergence[k] < 0.0 ? -1.0 : 1.0; };
+    double W, dW;
+    kernel.density_terms(0.0, hi_inv, W, dW);
+    double R = sign(i) * p.mass[i] * W;
+    for (std::int64_t s = list.offset[i]; s < list.offset[i + 1]; ++s) {
+      const std::int32_t j = list.index[s];
+      kernel.density_terms(domain.separation(xi, p.position.col(j)).norm(), hi_inv, W, dW);
+      R += sign(j) * p.mass[j] * W;
+    }
+    R /= p.density[i];
+    const double weight = 2.0 * std::pow(1.0 - R, 4) * p.velocity_divergence[i];
+    const double numerator = weight * weight;
+    const double denominator = numerator + shear_squared[i];
+    p.viscosity_limiter[i] = denominator > 0.0 ? numerator / denominator : 0.0;
   }
 }
 
@@ -146,7 +191,7 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
                                   const NeighbourList&, const EffectSettings&,                 \
                                   const PairEffectInputs&);                                    \
   template void compute_velocity_gradients<D>(Particles<D>&, const Domain<D>&, const Kernel&, \
-                                              const NeighbourList&);
+                                              const NeighbourList&, const GradientRequest&);
 SPH_INSTANTIATE(1)
 SPH_INSTANTIATE(2)
 SPH_INSTANTIATE(3)

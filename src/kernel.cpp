@@ -181,6 +181,22 @@ const std::vector<std::string>& Kernel::names() {
   return known;
 }
 
+double Kernel::default_eta(std::string_view name, int dimension) {
+  struct Entry {
+    const char* name;
+    double eta[3];  // 1D, 2D, 3D
+  };
+  static constexpr Entry table[] = {
+      {"cubic_spline", {1.05, 1.2, 1.28}},  {"quartic_spline", {1.0, 1.2, 1.25}},
+      {"quintic_spline", {1.05, 1.0, 1.0}}, {"wendland_c2", {1.7, 1.8, 1.6}},
+      {"wendland_c4", {1.5, 1.6, 1.65}},   {"wendland_c6", {1.6, 1.7, 1.65}},
+  };
+  for (const Entry& e : table)
+    if (name == e.name && dimension >= 1 && dimension <= 3) return e.eta[dimension - 1];
+  from_name(name, dimension);  // throws, naming the known kernels
+  throw std::invalid_argument("no default eta for dimension " + std::to_string(dimension));
+}
+
 // The registry of kernels: each entry is data (its pieces), not code.
 Kernel Kernel::from_name(std::string_view name, int dimension) {
   if (name == "cubic_spline")  // M4, H = 2

@@ -24,16 +24,22 @@ void RightHandSide<D>::evaluate(Particles<D>& p) {
   eos_.apply(p);
   symmetric_from_gathered(gathered_, neighbours_);
   PairEffectInputs inputs;
+  allocate_effect_fields(p, effects_);
+  const ViscositySettings& vs = effects_.viscosity_settings;
+  GradientRequest request;
+  request.cullen_dehnen_limiter = effects_.viscosity && vs.cullen_dehnen();
+  request.energy_laplacian = effects_.conductivity && effects_.conductivity_settings.switched();
+  if ((effects_.viscosity && vs.needs_velocity_gradients()) || request.energy_laplacian)
+    compute_velocity_gradients(p, domain_, kernel_, neighbours_, request);
   if (effects_.viscosity) {
-    const ViscositySettings& vs = effects_.viscosity_settings;
-    allocate_effect_fields(p, effects_);
-    if (vs.needs_velocity_gradients())
-      compute_velocity_gradients(p, domain_, kernel_, neighbours_);
     effective_viscosity(p, vs, alpha_effective_);
     inputs.alpha = &alpha_effective_;
     inputs.beta = vs.beta;
   }
-  if (effects_.conductivity) inputs.alpha_u = effects_.conductivity_settings.alpha_u;
+  if (effects_.conductivity) {
+    effective_conductivity(p, effects_, alpha_u_effective_);
+    inputs.alpha_u = &alpha_u_effective_;
+  }
   compute_forces(p, domain_, kernel_, neighbours_, effects_, inputs);
   if (effects_.gravity) apply_external_gravity(p, effects_.gravity_acceleration);
   ++evaluations_;
@@ -54,7 +60,7 @@ double RightHandSide<D>::time_step(const Particles<D>& p, const TimeStepSettings
 
 template <int D>
 void RightHandSide<D>::end_of_step(Particles<D>& p, double dt) {
-  if (effects_.viscosity) advance_viscosity_switch(p, effects_.viscosity_settings, dt);
+  advance_effect_switches(p, effects_, dt);
 }
 
 template <int D>

@@ -46,7 +46,9 @@ Schema common_keys() {
       real_list_key("output.times", "[]", "explicit snapshot times (override output.every)"),
       integer_key("output.statistics_every", 1, "steps between rows of statistics.csv", 1),
       string_key("kernel.name", "cubic_spline", "smoothing kernel", Kernel::names()),
-      positive_key("kernel.eta", 1.2, "h = eta (m/rho)^(1/D); 1.2 gives ~58 neighbours in 3D"),
+      positive_key("kernel.eta", 1.2,
+                   "h = eta (m/rho)^(1/D); when absent, the kernel's default for the dimension "
+                   "(cubic spline: 1.05, 1.2, 1.28 in 1D, 2D, 3D; see the README)"),
       positive_key("density.tolerance", 1e-6, "relative convergence of the h iteration"),
       integer_key("density.max_iterations", 50, "limit of the h iteration per particle", 1, 1000),
       string_key("integrator.name", "leapfrog", "time integrator", kIntegrators),
@@ -79,16 +81,26 @@ Schema effect_keys(const std::string& effect) {
                  0.0),
         bool_key("effects.artificial_viscosity.balsara", false, "Balsara (1995) shear limiter"),
         string_key("effects.artificial_viscosity.switch", "none",
-                   "time-dependent alpha_i (Morris & Monaghan 1997)", {"none", "morris_monaghan"}),
+                   "time-dependent alpha_i (Morris & Monaghan 1997; Cullen & Dehnen 2010)",
+                   viscosity_switch_names()),
         real_key("effects.artificial_viscosity.alpha_min", 0.1, "switch: floor of alpha_i", 0.0),
         real_key("effects.artificial_viscosity.alpha_max", 1.0, "switch: ceiling of alpha_i",
                  0.0),
         positive_key("effects.artificial_viscosity.decay", 0.1,
-                     "switch: decay constant l in tau = h / (l c)"),
+                     "switch: decay constant l in tau = h / (l c), or h / (l v_sig) for "
+                     "cullen_dehnen"),
     };
   if (effect == "artificial_conductivity")
     return {real_key("effects.artificial_conductivity.alpha_u", 1.0,
-                     "conductivity parameter alpha_u (Price 2008)", 0.0)};
+                     "conductivity parameter alpha_u (Price 2008); the ceiling when switched", 0.0),
+            string_key("effects.artificial_conductivity.switch", "none",
+                       "time-dependent alpha_u,i (Price 2008), held down where the viscosity "
+                       "switch is on",
+                       conductivity_switch_names()),
+            real_key("effects.artificial_conductivity.alpha_u_min", 0.0,
+                     "switch: floor of alpha_u,i", 0.0),
+            positive_key("effects.artificial_conductivity.decay", 0.1,
+                         "switch: decay constant l in tau = h / (l v_sig)")};
   if (effect == "external_gravity")
     return {real_list_key("effects.external_gravity.acceleration", "[0.0, 0.0, 0.0]",
                           "uniform acceleration (x, y, z)", 3)};
@@ -177,6 +189,34 @@ std::filesystem::path find_scene_file(const std::string& name_or_path) {
 
 namespace {
 
+// A switch's floor must not exceed its ceiling.
+void require_floor_below_ceiling(const std::string& source, const std::string& floor_key,
+                                 double floor, const std::string& ceiling_key, double ceiling) {
+  if (floor > ceiling)
+    throw ConfigError(source + ": " + floor_key + " (" + std::to_string(floor) +
+                      ") must not exceed " + ceiling_key + " (" + std::to_string(ceiling) + ")");
+}
+
+// A scene that names no kernel.eta gets the kernel's default for its
+// dimension, written into the document so that the resolved scene (dry run,
+// scene.toml, snapshots) shows the value used. Invalid names or dimensions are
+// left for the validation to report.
+void fill_default_eta(toml::table& document) {
+  if (document.at_path("kernel.eta")) return;
+  const std::string kernel = document.at_path("kernel.name").value_or(std::string{"cubic_spline"});
+  const std::int64_t dimension = document.at_path("problem.dimension").value_or(std::int64_t{1});
+  const auto& names = Kernel::names();
+  if (dimension < 1 || dimension > 3 || std::find(names.begin(), names.end(), kernel) == names.end())
+    return;
+  toml::table* table = document["kernel"].as_table();
+  if (!table) {
+    if (document.contains("kernel")) return;  // not a table: validation says so
+    document.insert("kernel", toml::table{});
+    table = document["kernel"].as_table();
+  }
+  table->insert("eta", Kernel::default_eta(kernel, static_cast<int>(dimension)));
+}
+
 Scene resolve(toml::table document, const std::string& name, const std::string& source,
               const std::vector<std::string>& overrides) {
   Schema schema = scene_schema(document, source);
@@ -184,6 +224,7 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
     apply_override(document, assignment, schema);
     schema = scene_schema(document, source);  // an override may enable an effect
   }
+  fill_default_eta(document);
   Scene s;
   s.name = name;
   s.source = source;
@@ -227,16 +268,25 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
     v.alpha = c.real("effects.artificial_viscosity.alpha");
     v.beta = c.real("effects.artificial_viscosity.beta");
     v.balsara = c.boolean("effects.artificial_viscosity.balsara");
-    v.switch_kind = c.string("effects.artificial_viscosity.switch");
+    v.switch_kind = viscosity_switch_from_name(c.string("effects.artificial_viscosity.switch"));
     v.alpha_min = c.real("effects.artificial_viscosity.alpha_min");
     v.alpha_max = c.real("effects.artificial_viscosity.alpha_max");
     v.decay = c.real("effects.artificial_viscosity.decay");
-    if (v.time_dependent() && v.alpha_min > v.alpha_max)
-      throw ConfigError(source + ": effects.artificial_viscosity.alpha_min (" +
-                        std::to_string(v.alpha_min) + ") must not exceed alpha_max (" +
-                        std::to_string(v.alpha_max) + ")");
+    if (v.time_dependent())
+      require_floor_below_ceiling(source, "effects.artificial_viscosity.alpha_min", v.alpha_min,
+                                  "alpha_max", v.alpha_max);
   }
-  if (e.conductivity) e.conductivity_settings.alpha_u = c.real("effects.artificial_conductivity.alpha_u");
+  if (e.conductivity) {
+    auto& k = e.conductivity_settings;
+    k.alpha_u = c.real("effects.artificial_conductivity.alpha_u");
+    k.switch_kind =
+        conductivity_switch_from_name(c.string("effects.artificial_conductivity.switch"));
+    k.alpha_u_min = c.real("effects.artificial_conductivity.alpha_u_min");
+    k.decay = c.real("effects.artificial_conductivity.decay");
+    if (k.switched())
+      require_floor_below_ceiling(source, "effects.artificial_conductivity.alpha_u_min",
+                                  k.alpha_u_min, "alpha_u", k.alpha_u);
+  }
   if (e.gravity) {
     const auto g = c.real_list("effects.external_gravity.acceleration");
     std::copy(g.begin(), g.end(), e.gravity_acceleration.begin());

@@ -20,9 +20,15 @@ namespace sph {
 
 // Per-pass inputs of the pair effects, prepared outside the pair loop.
 struct PairEffectInputs {
-  const ScalarArray* alpha = nullptr;  // effective α_i (switch × Balsara), viscosity only
+  const ScalarArray* alpha = nullptr;    // effective α_i (switch × Balsara), viscosity only
   double beta = 2.0;
-  double alpha_u = 1.0;
+  const ScalarArray* alpha_u = nullptr;  // effective α_u,i, conductivity only
+};
+
+// What the gradient pass computes beyond ∇·v and |∇×v|.
+struct GradientRequest {
+  bool cullen_dehnen_limiter = false;  // ξ_i of Cullen & Dehnen (2010) eq. 18
+  bool energy_laplacian = false;       // ∇²u for the conductivity switch
 };
 
 // Fills acceleration, du_dt and signal_velocity (overwriting them).
@@ -32,9 +38,11 @@ void compute_forces(Particles<D>& particles, const Domain<D>& domain, const Kern
                     const PairEffectInputs& inputs);
 
 // ∇·v and |∇×v| per particle (Price 2012 eq. 4.35-style estimates with the
-// grad-h factor), for the Balsara limiter and the viscosity switch.
+// grad-h factor), for the Balsara limiter and the viscosity switches; and
+// what `request` asks for.
 template <int D>
 void compute_velocity_gradients(Particles<D>& particles, const Domain<D>& domain,
-                                const Kernel& kernel, const NeighbourList& neighbours);
+                                const Kernel& kernel, const NeighbourList& neighbours,
+                                const GradientRequest& request = {});
 
 }  // namespace sph

@@ -54,6 +54,18 @@ class Kernel {
   // Throws std::invalid_argument naming the known kernels.
   static Kernel from_name(std::string_view name, int dimension);
   static const std::vector<std::string>& names();
+  // The eta a scene gets when it names none: for each kernel and dimension,
+  // the smallest eta at or above Phantom's hfact whose SPH density on the
+  // lattices our generators use (1D uniform; 2D and 3D bcc, each also
+  // stretched 0.5-2.4x along x, as a 1D wave does) is within 0.1% (1D) or
+  // 0.3% (2D/3D) of the true density. At eta = 1 the B-splines are a
+  // partition of unity on a 1D lattice (exact), but the cubic's and quintic's
+  // neighbours then sit on their knots, where w''' jumps: the right-hand side
+  // loses smoothness in time (Dormand-Prince drops to 4th order), so they
+  // take 1.05 (bias 0.01%). The cubic spline at eta 1.2 misses by 0.18% in
+  // 1D and 0.49% on a 3D bcc lattice: an error that does not shrink with N. tests/unit/test_kernel.cpp
+  // measures every entry (KernelDefaultEta).
+  static double default_eta(std::string_view name, int dimension);
 
   const std::string& name() const { return name_; }
   int dimension() const { return dimension_; }

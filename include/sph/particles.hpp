@@ -40,6 +40,10 @@ struct Particles {
   ScalarArray alpha;         // artificial-viscosity parameter per particle
   ScalarArray velocity_divergence;
   ScalarArray velocity_curl;  // |∇×v|
+  ScalarArray velocity_divergence_previous;  // Cullen & Dehnen: ∇·v of the last step
+  ScalarArray viscosity_limiter;             // Cullen & Dehnen ξ_i (their eq. 18)
+  ScalarArray alpha_u;                       // switched conductivity parameter per particle
+  ScalarArray energy_laplacian;              // ∇²u, the conductivity switch's source
 
   Particles() = default;
   explicit Particles(Eigen::Index n) { resize(n); }

@@ -46,7 +46,7 @@ class RightHandSide {
   double time_step(const Particles<D>& particles, const TimeStepSettings& settings) const;
 
   // Work done between steps by effects with their own state (the viscosity
-  // switch). dt may be negative when integrating backwards.
+  // and conductivity switches). dt may be negative when integrating backwards.
   void end_of_step(Particles<D>& particles, double dt);
 
   // Throws StateError naming the first bad particle.
@@ -74,6 +74,7 @@ class RightHandSide {
   NeighbourList gathered_;    // r < H h_i, from the density pass
   NeighbourList neighbours_;  // r < H max(h_i, h_j), for every pair loop
   ScalarArray alpha_effective_;
+  ScalarArray alpha_u_effective_;
   DensityStatistics density_stats_;
   std::int64_t evaluations_ = 0;
   std::int64_t pair_interactions_ = 0;

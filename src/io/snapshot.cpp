@@ -50,6 +50,7 @@ constexpr UnitPowers kSpecificEnergy{0, 2, -2};
 constexpr UnitPowers kSpecificEnergyRate{0, 2, -3};
 constexpr UnitPowers kDensity{1, -3, 0};
 constexpr UnitPowers kPressure{1, -1, -2};
+constexpr UnitPowers kInverseTime{0, 0, -1};
 
 // A reader's copy of a field: written as member * factor(info), never read
 // back (the exact value is another field). Readers disagree on what a
@@ -113,6 +114,11 @@ const std::vector<Field<D>>& field_table() {
       {"SignalVelocities", nullptr, "Largest pair signal velocity", &P::signal_velocity, kVelocity},
       {"ViscosityAlphas", nullptr, "Time-dependent viscosity parameter alpha_i", &P::alpha, kNone,
        true},
+      {"PreviousVelocityDivergences", nullptr,
+       "Cullen & Dehnen switch: div v of the last step, for d(div v)/dt",
+       &P::velocity_divergence_previous, kInverseTime, true},
+      {"ConductivityAlphas", nullptr, "Time-dependent conductivity parameter alpha_u,i",
+       &P::alpha_u, kNone, true},
   };
   return table;
 }

@@ -34,19 +34,30 @@ TEST(Restart, LeapfrogContinuesBitForBit) {
   EXPECT_EQ(resumed.snapshots.back().filename(), uninterrupted.snapshots.back().filename());
 }
 
-TEST(Restart, WithTheViscositySwitchAndAdaptiveSteps) {
-  const std::vector<std::string> overrides{"problem.resolution=200", "time.end=0.06",
-                                           "output.every=0.03",
-                                           "effects.artificial_viscosity.switch=morris_monaghan"};
-  const Scene scene = named_scene("sod", overrides);
-  TempFolder whole("restart_switch_whole"), part("restart_switch_part");
-  const RunResult uninterrupted = run_in(scene, whole.path());
-  const RunResult resumed = run_in(scene, part.path(), uninterrupted.snapshots[1]);
-  const Snapshot<1> a = read_snapshot<1>(uninterrupted.snapshots.back());
-  const Snapshot<1> b = read_snapshot<1>(resumed.snapshots.back());
-  EXPECT_TRUE(a.particles.position == b.particles.position);
-  EXPECT_TRUE(a.particles.alpha == b.particles.alpha);
-  EXPECT_EQ(a.particles.alpha.size(), a.particles.size());
+TEST(Restart, WithTheSwitchesAndAdaptiveSteps) {
+  // Each switch carries state between steps (α_i; for Cullen & Dehnen also
+  // the last ∇·v; α_u,i): the snapshot stores it, so the continuation is bit
+  // for bit.
+  const std::vector<std::vector<std::string>> switches{
+      {"effects.artificial_viscosity.switch=morris_monaghan"},
+      {"effects.artificial_viscosity.switch=cullen_dehnen",
+       "effects.artificial_conductivity.switch=price_2008"}};
+  for (const auto& chosen : switches) {
+    std::vector<std::string> overrides{"problem.resolution=200", "time.end=0.06",
+                                       "output.every=0.03"};
+    overrides.insert(overrides.end(), chosen.begin(), chosen.end());
+    const Scene scene = named_scene("sod", overrides);
+    TempFolder whole("restart_switch_whole"), part("restart_switch_part");
+    const RunResult uninterrupted = run_in(scene, whole.path());
+    const RunResult resumed = run_in(scene, part.path(), uninterrupted.snapshots[1]);
+    const Snapshot<1> a = read_snapshot<1>(uninterrupted.snapshots.back());
+    const Snapshot<1> b = read_snapshot<1>(resumed.snapshots.back());
+    EXPECT_TRUE(a.particles.position == b.particles.position) << chosen[0];
+    EXPECT_TRUE(a.particles.internal_energy == b.particles.internal_energy) << chosen[0];
+    EXPECT_TRUE(a.particles.alpha == b.particles.alpha) << chosen[0];
+    EXPECT_EQ(a.particles.alpha.size(), a.particles.size());
+    EXPECT_TRUE(a.particles.alpha_u == b.particles.alpha_u) << chosen[0];
+  }
 }
 
 TEST(Restart, RefusesASnapshotOfAnotherDimension) {

@@ -46,7 +46,8 @@ EffectSettings all_pair_effects(bool balsara, bool switch_on) {
   e.viscosity = true;
   e.conductivity = true;
   e.viscosity_settings.balsara = balsara;
-  e.viscosity_settings.switch_kind = switch_on ? "morris_monaghan" : "none";
+  e.viscosity_settings.switch_kind =
+      switch_on ? ViscositySwitch::morris_monaghan : ViscositySwitch::none;
   e.enabled = {"artificial_viscosity", "artificial_conductivity"};
   return e;
 }

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "sph/kernel.hpp"
+#include "sph/problems.hpp"
 
 namespace {
 
@@ -191,12 +192,14 @@ class KernelDerivatives : public KernelCaseTest {};
 class KernelDeltaProperty : public KernelCaseTest {};
 class KernelKnownValues : public KernelCaseTest {};
 class KernelNearSupportRoundoff : public KernelCaseTest {};
+class KernelDefaultEta : public KernelCaseTest {};
 
 #define SPH_ALL_KERNEL_CASES(suite) \
   INSTANTIATE_TEST_SUITE_P(, suite, testing::ValuesIn(all_cases()), case_name)
 
 SPH_ALL_KERNEL_CASES(KernelNormalisation);
 SPH_ALL_KERNEL_CASES(KernelShape);
+SPH_ALL_KERNEL_CASES(KernelDefaultEta);
 SPH_ALL_KERNEL_CASES(KernelSupport);
 SPH_ALL_KERNEL_CASES(KernelSymmetry);
 SPH_ALL_KERNEL_CASES(KernelDerivatives);
@@ -743,6 +746,54 @@ TEST_P(KernelNearSupportRoundoff, StrictlyPositiveAndMonotoneUpToSupport) {
     noisy += std::abs(kernel_.gradient_factor(r, 1.0 / h)) > 1e-30 * kernel_.W(0.0, h) / (h * h);
   }
   EXPECT_EQ(noisy, 0);
+}
+
+// The default eta's promise (kernel.hpp): on the generators' lattice (bcc in
+// 2D/3D), unstretched and stretched along x as a 1D compression or
+// rarefaction does, the SPH density sum at a lattice point is within 0.1%
+// (1D) or 0.3% (2D/3D) of the true density. A density bias beyond that does
+// not shrink with N and shows in every shock-tube plateau.
+template <int D>
+double lattice_density_bias(const Kernel& kernel, double eta, double stretch) {
+  const sph::Lattice lattice = sph::Lattice::bcc;
+  const int cells = 2 * static_cast<int>(std::ceil(kernel.support() * eta * 2.0 / std::min(1.0, stretch))) + 3;
+  Eigen::Matrix<double, D, 1> lower = Eigen::Matrix<double, D, 1>::Constant(-0.5 * cells);
+  Eigen::Matrix<double, D, 1> upper = -lower;
+  lower[0] *= stretch;
+  upper[0] *= stretch;
+  const auto points =
+      sph::crystal_lattice<D>(lattice, lower, upper, Eigen::Matrix<int, D, 1>::Constant(cells));
+  const double volume = (upper - lower).prod() / static_cast<double>(points.cols());
+  const double h = eta * std::pow(volume, 1.0 / D);
+  Eigen::Index centre = 0;  // the point nearest the middle of the block
+  for (Eigen::Index i = 1; i < points.cols(); ++i)
+    if (points.col(i).norm() < points.col(centre).norm()) centre = i;
+  double rho = 0.0;
+  for (Eigen::Index i = 0; i < points.cols(); ++i)
+    rho += volume * kernel.W((points.col(i) - points.col(centre)).norm(), h);
+  return rho - 1.0;
+}
+
+TEST_P(KernelDefaultEta, LatticeDensityWithinItsStatedBias) {
+  const double eta = Kernel::default_eta(GetParam().name, dim());
+  const double bound = dim() == 1 ? 1e-3 : 3e-3;
+  double worst = 0.0;
+  for (double stretch : {0.5, 0.7, 1.0, 1.4, 2.0, 2.4}) {
+    const double bias = dim() == 1 ? lattice_density_bias<1>(kernel_, eta, stretch)
+                        : dim() == 2 ? lattice_density_bias<2>(kernel_, eta, stretch)
+                                     : lattice_density_bias<3>(kernel_, eta, stretch);
+    worst = std::max(worst, std::abs(bias));
+    EXPECT_LT(std::abs(bias), bound) << "stretch " << stretch << ", eta " << eta;
+  }
+  std::printf("[default eta] %s: eta %.2f, worst lattice density bias %.3f%%\n", label().c_str(),
+              eta, 100.0 * worst);
+}
+
+TEST(KernelOldDefaultEta, TheCubicSplineAtEta12IsBiasedBeyondTheBound) {
+  // The case that motivated the table: the old default, 1.2 everywhere.
+  const Kernel cubic1 = Kernel::from_name("cubic_spline", 1), cubic3 = Kernel::from_name("cubic_spline", 3);
+  EXPECT_GT(std::abs(lattice_density_bias<1>(cubic1, 1.2, 1.0)), 1e-3);
+  EXPECT_GT(std::abs(lattice_density_bias<3>(cubic3, 1.2, 1.0)), 3e-3);
 }
 
 }  // namespace
