@@ -271,7 +271,7 @@ TEST_F(Cli, DryRunPrintsTheResolvedSceneAndWritesNothing) {
   const Result r = run("run sod --dry-run --set kernel.name=quintic_spline --out " + quote(out));
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(contains(r.out, "[density]\ntolerance = 1e-06\nmax_iterations = 50\n"));
-  EXPECT_TRUE(contains(r.out, "[kernel]\nname = \"quintic_spline\"\neta = 1.2\n"));
+  EXPECT_TRUE(contains(r.out, "[kernel]\nname = \"quintic_spline\"\neta = 1.05\n"));
   EXPECT_TRUE(contains(r.out, "[integrator]\nname = \"leapfrog\""));
   EXPECT_TRUE(contains(r.out, "dt_floor = 1e-12"));
   EXPECT_FALSE(fs::exists(out));
