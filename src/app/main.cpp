@@ -25,17 +25,23 @@ namespace {
 using sph::json_number;
 using sph::json_string;
 
-int command_kernels(const std::string& format, double eta) {
+// eta = 0: each kernel's default for its dimension (Kernel::default_eta).
+int command_kernels(const std::string& format, double eta_asked) {
+  auto eta_for = [&](const std::string& name, int d) {
+    return eta_asked > 0.0 ? eta_asked : sph::Kernel::default_eta(name, d);
+  };
   if (format == "json") {
     std::cout << "[\n";
     bool first = true;
     for (const auto& name : sph::Kernel::names()) {
       for (int d = 1; d <= 3; ++d) {
         const sph::Kernel k = sph::Kernel::from_name(name, d);
+        const double eta = eta_for(name, d);
         std::cout << (first ? "" : ",\n") << "  {\"name\": " << json_string(name)
                   << ", \"dimension\": " << d << ", \"support\": " << json_number(k.support())
                   << ", \"normalisation\": " << json_number(k.normalisation())
                   << ", \"standard_deviation\": " << json_number(k.standard_deviation())
+                  << ", \"default_eta\": " << json_number(sph::Kernel::default_eta(name, d))
                   << ", \"eta\": " << json_number(eta)
                   << ", \"neighbours\": " << json_number(k.neighbour_number(eta)) << "}";
         first = false;
@@ -44,19 +50,23 @@ int command_kernels(const std::string& format, double eta) {
     std::cout << "\n]\n";
     return 0;
   }
-  std::cout << "Kernels W(r,h) = sigma/h^D w(r/h), support H*h; neighbours for eta = " << eta
-            << "\n\n";
+  std::cout << "Kernels W(r,h) = sigma/h^D w(r/h), support H*h; neighbours for eta = ";
+  if (eta_asked > 0.0)
+    std::cout << eta_asked << "\n\n";
+  else
+    std::cout << "each kernel's default for the dimension (a scene without kernel.eta gets it)\n\n";
   std::cout << std::left << std::setw(16) << "name" << std::right << std::setw(4) << "D"
             << std::setw(8) << "H" << std::setw(22) << "sigma" << std::setw(14) << "std.dev/h"
-            << std::setw(12) << "neighbours" << "\n";
+            << std::setw(8) << "eta" << std::setw(12) << "neighbours" << "\n";
   for (const auto& name : sph::Kernel::names()) {
     for (int d = 1; d <= 3; ++d) {
       const sph::Kernel k = sph::Kernel::from_name(name, d);
+      const double eta = eta_for(name, d);
       std::cout << std::left << std::setw(16) << name << std::right << std::setw(4) << d
                 << std::setw(8) << k.support() << std::setw(22) << std::setprecision(15)
                 << k.normalisation() << std::setw(14) << std::setprecision(6)
-                << k.standard_deviation() << std::setw(12) << std::setprecision(4)
-                << k.neighbour_number(eta) << "\n";
+                << k.standard_deviation() << std::setw(8) << std::setprecision(4) << eta
+                << std::setw(12) << std::setprecision(4) << k.neighbour_number(eta) << "\n";
     }
   }
   return 0;
@@ -168,10 +178,12 @@ int main(int argc, char** argv) {
 
   auto* kernels = app.add_subcommand("kernels", "list every kernel and dimension");
   std::string kernels_format = "table";
-  double eta = 1.2;
+  double eta = 0.0;  // each kernel's default
   kernels->add_option("--format", kernels_format, "table or json")
       ->check(CLI::IsMember({"table", "json"}));
-  kernels->add_option("--eta", eta, "h = eta (m/rho)^(1/D), for the neighbour number")
+  kernels->add_option("--eta", eta,
+                      "h = eta (m/rho)^(1/D), for the neighbour number (default: each kernel's "
+                      "default for the dimension)")
       ->check(CLI::PositiveNumber);
 
   auto* list = app.add_subcommand("list", "the named scenes in problems/");

@@ -234,12 +234,16 @@ TEST_F(Cli, KernelsPrintsEveryKernelAndDimension) {
   for (std::string line; std::getline(lines, line);) {
     for (const auto& name : names) {
       const std::regex row("^" + name +
-                           R"(\s+([123])\s+[0-9.]+\s+[0-9.]+\s+[0-9.]+\s+[0-9.]+\s*$)");
+                           R"(\s+([123])\s+[0-9.]+\s+[0-9.]+\s+[0-9.]+\s+[0-9.]+\s+[0-9.]+\s*$)");
       if (std::regex_match(line, row)) ++rows;
     }
   }
   EXPECT_EQ(names.size(), 6u);
   EXPECT_EQ(rows, 18) << r.out;
+  // Without --eta each row shows the kernel's default for its dimension.
+  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(\ncubic_spline\s+3\s+2\s+\S+\s+\S+\s+1\.28\s)")))
+      << r.out;
+  EXPECT_TRUE(contains(run("kernels --eta 1.5").out, "neighbours for eta = 1.5"));
 }
 
 TEST_F(Cli, KernelsAsJsonIsValidJsonWithEighteenEntries) {
@@ -257,6 +261,7 @@ TEST_F(Cli, KernelsAsJsonIsValidJsonWithEighteenEntries) {
   }
   EXPECT_EQ(objects, 18);
   EXPECT_TRUE(contains(r.out, R"({"name": "wendland_c6", "dimension": 3,)"));
+  EXPECT_TRUE(contains(r.out, R"("default_eta": 1.28, "eta": 1.28)"));  // cubic spline, 3D
 }
 
 TEST_F(Cli, ListShowsSod) {
