@@ -186,17 +186,14 @@ void BM_Forces(benchmark::State& state) {
   RightHandSide<3> rhs(l.domain, l.kernel, DensitySettings{}, EquationOfState{}, effects);
   rhs.evaluate(p);  // density, EOS, neighbours, forces: fills every field
   PairEffectInputs inputs;
-  ScalarArray alpha, alpha_u;
+  ScalarArray alpha;
   if (effects.viscosity) {
     allocate_effect_fields(p, effects);
     effective_viscosity(p, effects.viscosity_settings, alpha);
     inputs.alpha = &alpha;
     inputs.beta = effects.viscosity_settings.beta;
   }
-  if (effects.conductivity) {
-    effective_conductivity(p, effects, alpha_u);
-    inputs.alpha_u = &alpha_u;
-  }
+  inputs.alpha_u_constant = effects.conductivity_settings.alpha_u;  // constant α_u: no array
   const NeighbourList& neighbours = rhs.neighbours();
   double total_ns = 0.0;
   for (auto _ : state) {

@@ -17,7 +17,12 @@ namespace {
 //  - artificial conductivity: Price (2008, J. Comput. Phys. 227, 10040) eq. 28,
 //      du_i += Σ_j m_j α_u,ij v_sig^u (u_i - u_j) / ρ̄_ij  r̂_ij·∇W̄_ij,  α_u,ij = ½(α_u,i + α_u,j),
 //      v_sig^u = sqrt(|P_i - P_j| / ρ̄_ij).
-template <int D, bool Viscosity, bool Conductivity>
+// Conductivity: none, one α_u for all pairs, or α_u,i per particle (the
+// switch) — a per-particle array costs a scattered load per pair, so a
+// constant α_u does not pay for it.
+enum class Conduction { none, constant, per_particle };
+
+template <int D, bool Viscosity, Conduction Conductivity>
 void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                 const NeighbourList& list, const PairEffectInputs& inputs) {
   const Eigen::Index n = p.size();
@@ -27,6 +32,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   const double approach_factor = std::max(2.0, 0.5 * beta);
   const ScalarArray* alpha = inputs.alpha;
   const ScalarArray* alpha_u = inputs.alpha_u;
+  const double alpha_u_constant = inputs.alpha_u_constant;
   // Per-particle factors computed once, not once per pair: 1/h and
   // P/(Ω ρ²) (the pair loop then has a single division, 1/r).
   const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
@@ -49,7 +55,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
     const double Pi = p.pressure[i];
     double alphai = 0.0, alpha_ui = 0.0;
     if constexpr (Viscosity) alphai = (*alpha)[i];
-    if constexpr (Conductivity) alpha_ui = (*alpha_u)[i];
+    if constexpr (Conductivity == Conduction::per_particle) alpha_ui = (*alpha_u)[i];
     Vec<D> acc = Vec<D>::Zero();
     double du = 0.0;
     double vsig_max = ci;
@@ -74,7 +80,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       const double w = vdotr * r_inv;
       const double approach = w < 0.0 ? -w : 0.0;
       vsig_max = std::max(vsig_max, 0.5 * (ci + cj) + approach_factor * approach);
-      if constexpr (Viscosity || Conductivity) {
+      if constexpr (Viscosity || Conductivity != Conduction::none) {
         const double F_mean = 0.5 * (Fi + Fj);
         const double rho_mean = 0.5 * (rhoi + rhoj);
         if constexpr (Viscosity) {
@@ -84,9 +90,11 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
           acc -= (mj * Pi_ij * F_mean) * dx;
           du += 0.5 * mj * Pi_ij * F_mean * vdotr;
         }
-        if constexpr (Conductivity) {
+        if constexpr (Conductivity != Conduction::none) {
           const double vsig_u = std::sqrt(std::abs(Pi - p.pressure[j]) / rho_mean);
-          const double alpha_uij = 0.5 * (alpha_ui + (*alpha_u)[j]);
+          double alpha_uij = alpha_u_constant;
+          if constexpr (Conductivity == Conduction::per_particle)
+            alpha_uij = 0.5 * (alpha_ui + (*alpha_u)[j]);
           du += mj * alpha_uij * vsig_u * (ui - p.internal_energy[j]) / rho_mean * F_mean * r;
         }
       }
@@ -103,14 +111,18 @@ template <int D>
 void compute_forces(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                     const NeighbourList& list, const EffectSettings& effects,
                     const PairEffectInputs& inputs) {
-  if (effects.viscosity && effects.conductivity)
-    force_loop<D, true, true>(p, domain, kernel, list, inputs);
-  else if (effects.viscosity)
-    force_loop<D, true, false>(p, domain, kernel, list, inputs);
-  else if (effects.conductivity)
-    force_loop<D, false, true>(p, domain, kernel, list, inputs);
-  else
-    force_loop<D, false, false>(p, domain, kernel, list, inputs);
+  // One instantiation per combination, chosen here once per pass.
+  const bool v = effects.viscosity;
+  if (!effects.conductivity) {
+    if (v) force_loop<D, true, Conduction::none>(p, domain, kernel, list, inputs);
+    else force_loop<D, false, Conduction::none>(p, domain, kernel, list, inputs);
+  } else if (!inputs.alpha_u) {
+    if (v) force_loop<D, true, Conduction::constant>(p, domain, kernel, list, inputs);
+    else force_loop<D, false, Conduction::constant>(p, domain, kernel, list, inputs);
+  } else {
+    if (v) force_loop<D, true, Conduction::per_particle>(p, domain, kernel, list, inputs);
+    else force_loop<D, false, Conduction::per_particle>(p, domain, kernel, list, inputs);
+  }
 }
 
 template <int D>

@@ -36,10 +36,11 @@ void RightHandSide<D>::evaluate(Particles<D>& p) {
     inputs.alpha = &alpha_effective_;
     inputs.beta = vs.beta;
   }
-  if (effects_.conductivity) {
+  if (effects_.conductivity && effects_.conductivity_settings.switched()) {
     effective_conductivity(p, effects_, alpha_u_effective_);
     inputs.alpha_u = &alpha_u_effective_;
   }
+  inputs.alpha_u_constant = effects_.conductivity_settings.alpha_u;
   compute_forces(p, domain_, kernel_, neighbours_, effects_, inputs);
   if (effects_.gravity) apply_external_gravity(p, effects_.gravity_acceleration);
   ++evaluations_;

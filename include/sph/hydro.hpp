@@ -22,7 +22,8 @@ namespace sph {
 struct PairEffectInputs {
   const ScalarArray* alpha = nullptr;    // effective α_i (switch × Balsara), viscosity only
   double beta = 2.0;
-  const ScalarArray* alpha_u = nullptr;  // effective α_u,i, conductivity only
+  const ScalarArray* alpha_u = nullptr;  // α_u,i per particle (switched conductivity), or
+  double alpha_u_constant = 1.0;         // one α_u for every pair when alpha_u is null
 };
 
 // What the gradient pass computes beyond ∇·v and |∇×v|.
