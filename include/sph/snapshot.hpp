@@ -54,10 +54,11 @@ struct SnapshotInfo {
   std::vector<std::pair<std::string, double>> run_summary;
 };
 
-// Writes atomically: to ".<name>.tmp-<pid>" in the same folder, then renames
-// to `path` (replacing an existing file). On failure the temporary is removed
-// and nothing appears under `path`. Then writes its XDMF description beside
-// it (write_snapshot_xdmf).
+// Writes atomically: the file is built in memory, written and synced to
+// ".<name>.tmp-<pid>" in the same folder, then renamed to `path` (replacing an
+// existing file). On failure (a full disk, say) the temporary is removed,
+// nothing appears under `path`, and no HDF5 handle stays open. Then writes
+// its XDMF description beside it (write_snapshot_xdmf).
 template <int D>
 void write_snapshot(const std::filesystem::path& path, const Particles<D>& p,
                     const Domain<D>& domain, const SnapshotInfo& info);

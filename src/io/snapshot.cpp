@@ -2,6 +2,8 @@
 // in include/sph/snapshot.hpp; the particle fields come from one table below.
 #include "sph/snapshot.hpp"
 
+#include "sph/atomic_file.hpp"
+
 #include <fcntl.h>
 #include <hdf5.h>
 #include <unistd.h>
@@ -185,6 +187,14 @@ std::string hdf5_detail() {
       },
       &detail);
   H5Eclear2(H5E_DEFAULT);
+  // A system error's description spans lines and dumps buffer addresses;
+  // its errno text is what a user needs, on the one line of the message.
+  const std::string marker = "error message = '";
+  if (const auto at = detail.find(marker); at != std::string::npos) {
+    const auto start = at + marker.size();
+    detail = detail.substr(start, detail.find('\'', start) - start);
+  }
+  std::replace(detail.begin(), detail.end(), '\n', ' ');
   return detail.empty() ? std::string() : " (HDF5: " + detail + ")";
 }
 
@@ -243,17 +253,36 @@ class File {
 
   // ---- writing
 
-  void create(const fs::path& on_disk) {
+  // The file is built in memory (the core driver, no backing store) and
+  // written to disk by write_image(): HDF5 itself never touches the disk when
+  // writing, so a full disk is an ordinary write() error, and a close that
+  // fails can never leave a half-closed file that HDF5's exit handler then
+  // trips over (it crashed in H5F__close_cb when H5Fclose failed on ENOSPC).
+  void create() {
     Hid fapl = check(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "cannot create file access list");
-    // The 1.8 format: large attributes (the scene text) and attribute creation
-    // order, while HDF5 1.8 readers can still open the file.
-    check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_V18, H5F_LIBVER_V18),
+    // Objects may use the 1.8 format (large attributes for the scene text,
+    // attribute creation order) and HDF5 1.8 readers can open the file. The
+    // lower bound stays at the earliest format: with a 1.8 superblock (v2)
+    // the image H5Fget_file_image returns has a wrong superblock checksum
+    // (HDF5 1.10.8; the round-trip tests catch it).
+    check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_EARLIEST, H5F_LIBVER_V18),
           "cannot select the HDF5 1.8 file format");
-    file_ = check(H5Fcreate(on_disk.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose,
-                  "cannot create temporary file '" + on_disk.string() + "'");
+    check(H5Pset_fapl_core(fapl.get(), std::size_t{1} << 20, 0), "cannot select the core driver");
+    file_ = check(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose,
+                  "cannot create the file in memory");
   }
 
-  void close() { check(file_.close(), "cannot close (flush) the file"); }
+  // The bytes of the finished file; closes it (once, whatever happens).
+  std::vector<char> image_and_close() {
+    check(H5Fflush(file_.get(), H5F_SCOPE_GLOBAL), "cannot flush the file");
+    const ssize_t size = H5Fget_file_image(file_.get(), nullptr, 0);
+    if (size < 0) fail("cannot size the file image");
+    std::vector<char> bytes(static_cast<std::size_t>(size));
+    if (H5Fget_file_image(file_.get(), bytes.data(), bytes.size()) != size)
+      fail("cannot copy the file image");
+    check(file_.close(), "cannot close the file");
+    return bytes;
+  }
 
   Hid create_group(const std::string& name) const {
     Hid gcpl = check(H5Pcreate(H5P_GROUP_CREATE), H5Pclose, "cannot create group property list");
@@ -643,13 +672,6 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
   }
 }
 
-void sync_to_disk(const fs::path& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY);
-  if (fd < 0) return;
-  ::fsync(fd);
-  ::close(fd);
-}
-
 int read_dimension(const File& f) {
   Hid header = f.open_group("Header");
   const int dimension = f.read_scalar<int>(header.get(), "Header", "Dimension");
@@ -765,23 +787,7 @@ std::string reference_from(const fs::path& xdmf, const fs::path& snapshot) {
 
 // Temporary name and rename, as for snapshots.
 void write_text_atomically(const fs::path& path, const std::string& text) {
-  const fs::path temporary = snapshot_temporary_path(path);
-  {
-    std::ofstream out(temporary, std::ios::binary);
-    out << text;
-    if (!out.flush()) {
-      std::error_code ec;
-      fs::remove(temporary, ec);
-      throw std::runtime_error("cannot write '" + temporary.string() + "'");
-    }
-  }
-  std::error_code ec;
-  fs::rename(temporary, path, ec);
-  if (ec) {
-    fs::remove(temporary, ec);
-    throw std::runtime_error("cannot rename '" + temporary.string() + "' to '" + path.string() +
-                             "'");
-  }
+  write_file_atomically(path, text, "XDMF file");
 }
 
 // ---------------------------------------------------------------- initial conditions
@@ -873,14 +879,7 @@ std::optional<std::vector<double>> header_values(const File& f, hid_t header,
 
 }  // namespace
 
-fs::path snapshot_temporary_path(const fs::path& path) {
-  // Appended piecewise: g++ 12 warns falsely (-Wrestrict) on "." + std::string.
-  std::string name(1, '.');
-  name += path.filename().string();
-  name += ".tmp-";
-  name += std::to_string(::getpid());
-  return path.parent_path() / name;
-}
+fs::path snapshot_temporary_path(const fs::path& path) { return temporary_path(path); }
 
 template <int D>
 void write_snapshot(const fs::path& path, const Particles<D>& p, const Domain<D>& domain,
@@ -898,20 +897,10 @@ void write_snapshot(const fs::path& path, const Particles<D>& p, const Domain<D>
              " entries for " + std::to_string(p.size()) + " particles");
   }
 
-  const fs::path temporary = snapshot_temporary_path(path);
-  try {
-    f.create(temporary);
-    write_contents(f, p, domain, info);
-    f.close();
-    sync_to_disk(temporary);
-    fs::rename(temporary, path, ec);
-    if (ec) f.fail("cannot rename '" + temporary.string() + "' to the final name: " + ec.message());
-    sync_to_disk(folder);  // makes the rename itself durable
-  } catch (...) {
-    f = File(path);  // closes every handle before the file is removed
-    fs::remove(temporary, ec);
-    throw;
-  }
+  f.create();
+  write_contents(f, p, domain, info);
+  const std::vector<char> image = f.image_and_close();
+  write_file_atomically(path, std::string_view(image.data(), image.size()), "snapshot");
   write_snapshot_xdmf(path);
 }
 
@@ -974,6 +963,13 @@ Snapshot<D> read_snapshot(const fs::path& path) {
     }
     s.info.time = f.read_scalar<double>(h, "Header", "Time");
     s.info.step = f.read_scalar<std::int64_t>(h, "Header", "Step");
+    // A NaN time used to restart "fine" and stamp NaN on every later snapshot.
+    if (!std::isfinite(s.info.time) || s.info.time < 0.0)
+      f.fail("Header/Time is " + number_text(s.info.time) + "; it must be a finite time >= 0");
+    if (s.info.step < 0) f.fail("Header/Step is " + std::to_string(s.info.step) + ", below 0");
+    for (int k = 0; k < D; ++k)
+      if (!std::isfinite(lower[k]) || !std::isfinite(upper[k]) || !(lower[k] < upper[k]))
+        f.fail("Header/BoxLower and BoxUpper do not make a box on axis " + std::to_string(k));
     s.info.scene_name = f.read_string(h, "Header", "Scene");
     n = f.read_attribute<std::int64_t>(h, "Header", "NumPart_ThisFile", 6).front();
     if (n < 0) f.fail("Header/NumPart_ThisFile[0] is negative");

@@ -1,9 +1,11 @@
 #include <gtest/gtest.h>
 #include <hdf5.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -312,6 +314,47 @@ TEST(SnapshotWrite, FailedRenameRemovesTheTemporary) {
   EXPECT_NE(message.find("cannot rename"), std::string::npos) << message;
   EXPECT_EQ(dir.entries(), std::vector<fs::path>{"snapshot_0000.h5"});
   EXPECT_TRUE(fs::is_directory(path));
+}
+
+// Issue 14, defect 1: a full disk crashed the process at exit (SIGSEGV in
+// H5F__close_cb) because a file whose close had failed stayed open. A file
+// size limit (RLIMIT_FSIZE, with SIGXFSZ ignored so write() fails with
+// EFBIG) stands in for the full disk; it needs no root and no tmpfs. The
+// child process must then exit normally through HDF5's exit handlers.
+TEST(SnapshotWrite, FullDiskDefect1FailsCleanlyAndKeepsEarlierSnapshots) {
+  TempDir dir;
+  const fs::path earlier = write_small<3>(dir.path());
+  const fs::path later = dir.path() / "snapshot_0001.h5";
+  const auto domain = make_domain<3>();
+  const auto particles = make_particles<3>(2000, domain);
+  const fs::path message_file = dir.path() / "message.txt";
+  const pid_t child = ::fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    std::signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{16384, 16384};
+    if (::setrlimit(RLIMIT_FSIZE, &limit) != 0) std::_Exit(10);
+    int code = 11;
+    try {
+      sph::write_snapshot(later, particles, domain, make_info());
+    } catch (const std::runtime_error& e) {
+      std::ofstream(message_file) << e.what();
+      code = 0;
+    }
+    std::exit(code);  // runs HDF5's atexit handlers, where the crash was
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status)) << "the writer died of signal " << WTERMSIG(status);
+  ASSERT_EQ(WEXITSTATUS(status), 0) << "10: setrlimit failed, 11: the write did not throw";
+  std::ifstream in(message_file);
+  const std::string message((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  fs::remove(message_file);
+  EXPECT_NE(message.find(later.string()), std::string::npos) << message;
+  EXPECT_NE(message.find(std::strerror(EFBIG)), std::string::npos) << message;
+  EXPECT_EQ(message.find('\n'), std::string::npos) << "one line: " << message;
+  EXPECT_EQ(dir.entries(), std::vector<fs::path>{"snapshot_0000.h5"});
+  EXPECT_EQ(sph::read_snapshot<3>(earlier).particles.size(), 10);
 }
 
 // ---------------------------------------------------------------- read errors
