@@ -25,13 +25,19 @@ class ConfigError : public std::runtime_error {
 
 enum class ValueType { integer, real, boolean, string, real_list, string_list };
 
+// Real values must be finite, and no larger in size than this unless a key
+// says otherwise: products of three such values (an energy, a signal speed
+// squared) stay finite, so a value like 1e308 is refused as input instead of
+// overflowing at the first step.
+inline constexpr double kLargestReal = 1e100;
+
 struct KeySpec {
   std::string path;  // "table.key"
   ValueType type;
   std::string default_text;  // TOML text of the default; empty = required
   std::string description;
-  double minimum = -std::numeric_limits<double>::infinity();
-  double maximum = std::numeric_limits<double>::infinity();
+  double minimum = -kLargestReal;
+  double maximum = kLargestReal;
   bool minimum_exclusive = false;
   std::vector<std::string> choices = {};  // for strings and string lists
   std::optional<int> list_length = std::nullopt;  // for lists of fixed length
@@ -39,8 +45,7 @@ struct KeySpec {
 
 // Builders that keep schema tables readable.
 KeySpec real_key(std::string path, double default_value, std::string description,
-                 double minimum = -std::numeric_limits<double>::infinity(),
-                 double maximum = std::numeric_limits<double>::infinity(),
+                 double minimum = -kLargestReal, double maximum = kLargestReal,
                  bool minimum_exclusive = false);
 KeySpec positive_key(std::string path, double default_value, std::string description);
 KeySpec integer_key(std::string path, long default_value, std::string description,
@@ -68,6 +73,10 @@ toml::table parse_toml_file(const std::filesystem::path& path);
 // taken as a bare string (so `--set kernel.name=quintic_spline` works).
 void apply_override(toml::table& document, const std::string& assignment, const Schema& schema);
 
+// Throws the ConfigError that validation gives for `value` under `spec`
+// (nullptr: the key is missing), so that a caller can check one key first.
+void check_key(const toml::node* value, const KeySpec& spec, const std::string& source_name);
+
 class Config {
  public:
   Config() = default;
@@ -80,6 +89,8 @@ class Config {
   std::string string(const std::string& path) const;
   std::vector<double> real_list(const std::string& path) const;
   std::vector<std::string> string_list(const std::string& path) const;
+  // A value as TOML text, for messages.
+  std::string to_text(const std::string& path) const;
   // True when the scene (or an override) gave the key, not the default.
   bool given(const std::string& path) const;
 

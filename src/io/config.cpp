@@ -148,6 +148,14 @@ std::vector<std::string> known_tables(const Schema& schema) {
   return tables;
 }
 
+// A number as a double. toml++'s value<double>() refuses an integer beyond
+// 2^53 (it cannot be exact) and returned nullopt, which surfaced as "bad
+// optional access"; a key of type real takes the nearest double instead.
+double number_of(const toml::node& value) {
+  if (const auto* i = value.as_integer()) return static_cast<double>(i->get());
+  return value.as_floating_point()->get();
+}
+
 // Checks one value against its spec; returns an error message or "".
 std::string check_value(const toml::node& value, const KeySpec& spec) {
   auto in_range = [&](double x) {
@@ -168,13 +176,16 @@ std::string check_value(const toml::node& value, const KeySpec& spec) {
   switch (spec.type) {
     case ValueType::integer: {
       if (!value.is_integer()) return wrong_type;
-      const double x = static_cast<double>(value.as_integer()->get());
-      if (!in_range(x)) return "is " + format_number(x) + " but must be " + allowed_range(spec);
+      const std::int64_t i = value.as_integer()->get();
+      if (!in_range(static_cast<double>(i)))
+        return "is " + std::to_string(i) + " but must be " + allowed_range(spec);
       return "";
     }
     case ValueType::real: {
       if (!value.is_number()) return wrong_type;
-      const double x = value.value<double>().value();
+      const double x = number_of(value);
+      if (!std::isfinite(x)) return "is " + format_number(x) + " but must be a finite number" +
+                                    (allowed_range(spec).empty() ? "" : ", " + allowed_range(spec));
       if (!in_range(x)) return "is " + format_number(x) + " but must be " + allowed_range(spec);
       return "";
     }
@@ -194,7 +205,9 @@ std::string check_value(const toml::node& value, const KeySpec& spec) {
       for (const auto& entry : *list) {
         if (!entry.is_number())
           return "has entry " + describe(entry) + " but must be " + type_name(spec.type);
-        const double x = entry.value<double>().value();
+        const double x = number_of(entry);
+        if (!std::isfinite(x))
+          return "has entry " + format_number(x) + " but entries must be finite numbers";
         if (!in_range(x))
           return "has entry " + format_number(x) + " but entries must be " + allowed_range(spec);
       }
@@ -251,9 +264,7 @@ void walk(const toml::table& table, const std::string& prefix, const Schema& sch
       if (!close.empty()) message += " (did you mean '" + close + "'?)";
       throw ConfigError(message);
     }
-    const std::string problem = check_value(value, *spec);
-    if (!problem.empty())
-      throw ConfigError(where(value.source(), source) + ": key '" + path + "' " + problem);
+    check_key(&value, *spec, source);
     seen.push_back(path);
   }
 }
@@ -269,8 +280,8 @@ KeySpec real_key(std::string path, double default_value, std::string description
 }
 
 KeySpec positive_key(std::string path, double default_value, std::string description) {
-  return real_key(std::move(path), default_value, std::move(description), 0.0,
-                  std::numeric_limits<double>::infinity(), true);
+  return real_key(std::move(path), default_value, std::move(description), 0.0, kLargestReal,
+                  true);
 }
 
 KeySpec integer_key(std::string path, long default_value, std::string description, long minimum,
@@ -322,7 +333,98 @@ KeySpec string_list_key(std::string path, std::string default_text, std::string 
   return spec;
 }
 
+namespace {
+
+// toml++ parses nested tables and arrays by recursion, so a 100 KB file of
+// 50,000 nested headers overflowed the stack (SIGSEGV, nothing printed). This
+// scan measures the nesting before toml++ sees the text: the dotted parts of
+// keys and table headers, plus the arrays and inline tables around them. It
+// follows TOML's strings and comments, so dots and brackets inside them do
+// not count. It returns the line where the nesting first passes `limit`, or 0.
+std::size_t line_nested_beyond(std::string_view text, std::size_t limit) {
+  // Per open bracket: the depth of its contents, and whether keys appear in
+  // it (an inline table) or only values (an array or a table header).
+  struct Open {
+    std::size_t depth;
+    bool keys;
+  };
+  std::vector<Open> open;
+  std::size_t line = 1, dots = 0;
+  bool in_key = true;  // before '=' on a key line, or inside a header
+  auto base = [&] { return open.empty() ? std::size_t{0} : open.back().depth; };
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      if (open.empty()) in_key = true, dots = 0;
+      continue;
+    }
+    if (c == '#') {
+      while (i + 1 < text.size() && text[i + 1] != '\n') ++i;
+      continue;
+    }
+    if (c == '"' || c == '\'') {
+      const bool multi = text.compare(i, 3, std::string(3, c)) == 0;
+      const std::string_view close = multi ? std::string_view(&text[i], 3) : text.substr(i, 1);
+      for (i += close.size(); i < text.size(); ++i) {
+        if (c == '"' && text[i] == '\\') {
+          ++i;
+          if (i < text.size() && text[i] == '\n') ++line;
+          continue;
+        }
+        if (text[i] == '\n') ++line;
+        if (text.compare(i, close.size(), close) == 0) break;
+      }
+      if (multi) i += 2;
+      continue;
+    }
+    if (in_key && c == '.') {
+      if (base() + ++dots + 1 > limit) return line;
+      continue;
+    }
+    if (c == '=' && (open.empty() || open.back().keys)) {
+      in_key = false;
+      continue;
+    }
+    if (c == '[' || c == '{') {
+      // A header's brackets hold a key; a value's brackets add a level.
+      const bool header = open.empty() && in_key;
+      const std::size_t depth = base() + (header ? 0 : dots + 1);
+      if (depth + 1 > limit) return line;
+      open.push_back({depth, c == '{'});
+      in_key = c == '{' || header;
+      if (!header) dots = 0;
+      continue;
+    }
+    if ((c == ']' || c == '}') && !open.empty()) {
+      open.pop_back();
+      continue;
+    }
+    if (c == ',' && !open.empty() && open.back().keys) in_key = true, dots = 0;
+  }
+  return 0;
+}
+
+// Scenes nest three levels ([effects.artificial_viscosity] alpha); the
+// limits leave room for any real scene and stop a hostile file early.
+constexpr std::size_t kMaxNesting = 16;
+constexpr std::size_t kMaxSceneBytes = 1 << 20;
+
+void check_size_and_nesting(std::string_view text, const std::string& source_name) {
+  if (text.size() > kMaxSceneBytes)
+    throw ConfigError(source_name + ": the scene is " + std::to_string(text.size()) +
+                      " bytes; a scene may have at most " + std::to_string(kMaxSceneBytes));
+  if (const std::size_t line = line_nested_beyond(text, kMaxNesting))
+    throw ConfigError(source_name + ":" + std::to_string(line) +
+                      ": tables, keys and lists nest more than " + std::to_string(kMaxNesting) +
+                      " levels deep; a scene needs at most 3 (as in "
+                      "[effects.artificial_viscosity] alpha = 1.0)");
+}
+
+}  // namespace
+
 toml::table parse_toml(std::string_view text, const std::string& source_name) {
+  check_size_and_nesting(text, source_name);
   try {
     return toml::parse(text, source_name);
   } catch (const toml::parse_error& error) {
@@ -342,7 +444,18 @@ toml::table parse_toml_file(const std::filesystem::path& path) {
 }
 
 void apply_override(toml::table& document, const std::string& assignment, const Schema& schema) {
+  // TOML reads a line break as the end of the value, which dropped the rest
+  // of the value silently; and a message quoting it would span lines.
+  const auto line_break = assignment.find_first_of(std::string("\n\r\0", 3));
   const auto equals = assignment.find('=');
+  if (line_break != std::string::npos) {
+    if (equals == std::string::npos || line_break < equals)
+      throw ConfigError("--set: the key contains a line break or NUL character; give "
+                        "table.key=value on one line");
+    throw ConfigError("--set " + assignment.substr(0, equals) +
+                      ": the value contains a line break or NUL character; give the value on "
+                      "one line");
+  }
   if (equals == std::string::npos || equals == 0)
     throw ConfigError("--set '" + assignment + "': expected table.key=value");
   const std::string path = assignment.substr(0, equals);
@@ -355,6 +468,7 @@ void apply_override(toml::table& document, const std::string& assignment, const 
     throw ConfigError(message);
   }
   toml::table parsed;
+  check_size_and_nesting(text, "--set " + path);
   try {
     parsed = toml::parse("value = " + text);
   } catch (const toml::parse_error&) {
@@ -371,6 +485,19 @@ void apply_override(toml::table& document, const std::string& assignment, const 
   insert_at(document, path, std::move(*value));
 }
 
+void check_key(const toml::node* value, const KeySpec& spec, const std::string& source_name) {
+  if (!value) {
+    if (!spec.default_text.empty()) return;
+    std::string message = source_name + ": required key '" + spec.path + "' is missing (" +
+                          spec.description + ")";
+    if (!spec.choices.empty()) message += "; choose one of: " + join(spec.choices);
+    throw ConfigError(message);
+  }
+  const std::string problem = check_value(*value, spec);
+  if (!problem.empty())
+    throw ConfigError(where(value->source(), source_name) + ": key '" + spec.path + "' " + problem);
+}
+
 Config::Config(const toml::table& document, const Schema& schema, std::string source_name) {
   walk(document, "", schema, source_name, given_);
   for (const auto& spec : schema) {
@@ -383,9 +510,7 @@ Config::Config(const toml::table& document, const Schema& schema, std::string so
       insert_at(resolved_, spec.path, std::move(*holder.get("v")));
       continue;
     }
-    if (spec.default_text.empty())
-      throw ConfigError(source_name + ": required key '" + spec.path + "' is missing (" +
-                        spec.description + ")");
+    check_key(nullptr, spec, source_name);
     toml::table holder = toml::parse("v = " + spec.default_text);
     insert_at(resolved_, spec.path, std::move(*holder.get("v")));
   }
@@ -397,7 +522,7 @@ const toml::node& Config::node(const std::string& path) const {
   return *found;
 }
 
-double Config::real(const std::string& path) const { return node(path).value<double>().value(); }
+double Config::real(const std::string& path) const { return number_of(node(path)); }
 long Config::integer(const std::string& path) const {
   return static_cast<long>(node(path).value<std::int64_t>().value());
 }
@@ -407,7 +532,7 @@ std::string Config::string(const std::string& path) const {
 }
 std::vector<double> Config::real_list(const std::string& path) const {
   std::vector<double> out;
-  for (const auto& entry : *node(path).as_array()) out.push_back(entry.value<double>().value());
+  for (const auto& entry : *node(path).as_array()) out.push_back(number_of(entry));
   return out;
 }
 std::vector<std::string> Config::string_list(const std::string& path) const {
@@ -415,6 +540,9 @@ std::vector<std::string> Config::string_list(const std::string& path) const {
   for (const auto& entry : *node(path).as_array())
     out.push_back(entry.value<std::string>().value());
   return out;
+}
+std::string Config::to_text(const std::string& path) const {
+  return value_text(node(path), true);
 }
 bool Config::given(const std::string& path) const {
   return std::find(given_.begin(), given_.end(), path) != given_.end();
