@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "sph/arkode.hpp"
+#include "sph/budget.hpp"
 #include "sph/kernel.hpp"
 #include "sph/problems.hpp"
 
@@ -28,7 +29,6 @@ std::vector<std::string> arkode_method_names() {
 // The keys every scene shares. Each description is what `--dry-run` and the
 // error messages show.
 Schema common_keys() {
-  const double inf = std::numeric_limits<double>::infinity();
   return {
       required_string_key("problem.generator", "which problem builds the particles",
                           problem_generator_names()),
@@ -40,16 +40,20 @@ Schema common_keys() {
                0.0, 0.5),
       integer_key("problem.seed", 1, "seed of the random jitter", 0),
       positive_key("time.end", 1.0, "end time of the run"),
-      positive_key("time.dt_floor", 1e-12, "a step below this is an error (time-step collapse)"),
+      positive_key("time.dt_floor", 1e-12,
+                   "a step below this is an error (time-step collapse); below time.end"),
       integer_key("time.max_steps", 10000000, "a run needing more steps stops with an error", 1),
       real_key("output.every", 0.0, "interval between snapshots; 0 writes only at time.end", 0.0),
       real_list_key("output.times", "[]", "explicit snapshot times (override output.every)"),
       integer_key("output.statistics_every", 1, "steps between rows of statistics.csv", 1),
       string_key("kernel.name", "cubic_spline", "smoothing kernel", Kernel::names()),
-      positive_key("kernel.eta", 1.2,
-                   "h = eta (m/rho)^(1/D); when absent, the kernel's default for the dimension "
-                   "(cubic spline: 1.05, 1.2, 1.28 in 1D, 2D, 3D; see the README)"),
-      positive_key("density.tolerance", 1e-6, "relative convergence of the h iteration"),
+      // Beyond eta = 5 a 3D cubic spline has thousands of neighbours.
+      real_key("kernel.eta", 1.2,
+               "h = eta (m/rho)^(1/D); when absent, the kernel's default for the dimension "
+               "(cubic spline: 1.05, 1.2, 1.28 in 1D, 2D, 3D; see the README)",
+               0.0, 5.0, true),
+      real_key("density.tolerance", 1e-6, "relative convergence of the h iteration", 0.0, 0.1,
+               true),
       integer_key("density.max_iterations", 50, "limit of the h iteration per particle", 1, 1000),
       string_key("integrator.name", "leapfrog", "time integrator", kIntegrators),
       real_key("integrator.cfl", 0.3, "Courant number C_cour: dt <= C_cour h / v_sig", 0.0, 1.0,
@@ -60,13 +64,15 @@ Schema common_keys() {
                0.0),
       string_key("integrator.method", "bogacki_shampine_3", "arkode only: explicit Butcher table",
                  arkode_method_names()),
-      positive_key("integrator.rtol", 1e-4, "arkode only: relative tolerance"),
-      positive_key("integrator.atol", 1e-8,
-                   "arkode only: absolute tolerance, scaled per component (see README)"),
+      real_key("integrator.rtol", 1e-4, "arkode only: relative tolerance", 0.0, 1.0, true),
+      real_key("integrator.atol", 1e-8,
+               "arkode only: absolute tolerance, scaled per component (see README)", 0.0, 1.0,
+               true),
       integer_key("integrator.max_steps", 100000, "arkode only: steps allowed per output interval",
                   1),
       string_key("eos.name", "ideal_gas", "equation of state", {"ideal_gas", "isothermal"}),
-      real_key("eos.gamma", 5.0 / 3.0, "adiabatic index of the ideal gas", 1.0, inf, true),
+      // Gases have 1 < gamma <= 3 (3: one degree of freedom); 10 leaves room.
+      real_key("eos.gamma", 5.0 / 3.0, "adiabatic index of the ideal gas", 1.0, 10.0, true),
       positive_key("eos.sound_speed", 1.0, "isothermal sound speed"),
       string_list_key("effects.enabled", "[]", "effects to compute; nothing else is computed",
                       known_effects()),
@@ -76,31 +82,37 @@ Schema common_keys() {
 Schema effect_keys(const std::string& effect) {
   if (effect == "artificial_viscosity")
     return {
-        real_key("effects.artificial_viscosity.alpha", 1.0, "viscosity parameter alpha", 0.0),
+        // Codes use alpha <= 1 and beta = 2 (FIELD-NOTES); the ceilings are
+        // ten times that, so a typo like 1e308 is refused, not run.
+        real_key("effects.artificial_viscosity.alpha", 1.0, "viscosity parameter alpha", 0.0,
+                 10.0),
         real_key("effects.artificial_viscosity.beta", 2.0, "signal-velocity coefficient beta",
-                 0.0),
+                 0.0, 20.0),
         bool_key("effects.artificial_viscosity.balsara", false, "Balsara (1995) shear limiter"),
         string_key("effects.artificial_viscosity.switch", "none",
                    "time-dependent alpha_i (Morris & Monaghan 1997; Cullen & Dehnen 2010)",
                    viscosity_switch_names()),
-        real_key("effects.artificial_viscosity.alpha_min", 0.1, "switch: floor of alpha_i", 0.0),
+        real_key("effects.artificial_viscosity.alpha_min", 0.1, "switch: floor of alpha_i", 0.0,
+                 10.0),
         real_key("effects.artificial_viscosity.alpha_max", 1.0, "switch: ceiling of alpha_i",
-                 0.0),
-        positive_key("effects.artificial_viscosity.decay", 0.1,
-                     "switch: decay constant l in tau = h / (l c), or h / (l v_sig) for "
-                     "cullen_dehnen"),
+                 0.0, 10.0),
+        real_key("effects.artificial_viscosity.decay", 0.1,
+                 "switch: decay constant l in tau = h / (l c), or h / (l v_sig) for "
+                 "cullen_dehnen",
+                 0.0, 10.0, true),
     };
   if (effect == "artificial_conductivity")
     return {real_key("effects.artificial_conductivity.alpha_u", 1.0,
-                     "conductivity parameter alpha_u (Price 2008); the ceiling when switched", 0.0),
+                     "conductivity parameter alpha_u (Price 2008); the ceiling when switched", 0.0,
+                     10.0),
             string_key("effects.artificial_conductivity.switch", "none",
                        "time-dependent alpha_u,i (Price 2008), held down where the viscosity "
                        "switch is on",
                        conductivity_switch_names()),
             real_key("effects.artificial_conductivity.alpha_u_min", 0.0,
-                     "switch: floor of alpha_u,i", 0.0),
-            positive_key("effects.artificial_conductivity.decay", 0.1,
-                         "switch: decay constant l in tau = h / (l v_sig)")};
+                     "switch: floor of alpha_u,i", 0.0, 10.0),
+            real_key("effects.artificial_conductivity.decay", 0.1,
+                     "switch: decay constant l in tau = h / (l v_sig)", 0.0, 10.0, true)};
   if (effect == "external_gravity")
     return {real_list_key("effects.external_gravity.acceleration", "[0.0, 0.0, 0.0]",
                           "uniform acceleration (x, y, z)", 3)};
@@ -124,6 +136,8 @@ std::string line_of(const toml::node* node, const std::string& source) {
 
 Schema scene_schema(const toml::table& document, const std::string& source) {
   Schema schema = common_keys();
+  const Schema limits = budget_keys();
+  schema.insert(schema.end(), limits.begin(), limits.end());
   const std::string generator = document.at_path("problem.generator").value_or(std::string{});
   if (!generator.empty()) {
     const auto names = problem_generator_names();
@@ -228,6 +242,9 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
   Scene s;
   s.name = name;
   s.source = source;
+  // The generator decides which problem.* keys exist: without a valid one,
+  // validation would report one of them as unknown instead.
+  check_key(document.at_path("problem.generator").node(), schema.front(), source);
   s.config = Config(document, schema, source);
   const Config& c = s.config;
   s.generator = c.string("problem.generator");
@@ -237,6 +254,9 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
   s.seed = c.integer("problem.seed");
   s.t_end = c.real("time.end");
   s.dt_floor = c.real("time.dt_floor");
+  if (!(s.dt_floor < s.t_end))
+    throw ConfigError(source + ": time.dt_floor = " + c.to_text("time.dt_floor") +
+                      " must be below time.end = " + c.to_text("time.end"));
   s.max_steps = c.integer("time.max_steps");
   s.statistics_every = c.integer("output.statistics_every");
   s.kernel_name = c.string("kernel.name");
@@ -303,8 +323,12 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
     }
   }
   const double every = c.real("output.every");
+  // Counted before any is listed: a tiny interval asks for more than fit.
+  const double scheduled =
+      times.empty() && every > 0.0 ? std::floor(s.t_end / every * (1.0 + 1e-12)) : times.size();
+  check_budget(s, scheduled + 2.0);  // the initial snapshot, and one at time.end
   if (times.empty() && every > 0.0) {
-    const long count = static_cast<long>(std::floor(s.t_end / every * (1.0 + 1e-12)));
+    const long count = static_cast<long>(scheduled);
     for (long k = 1; k <= count; ++k) times.push_back(std::min(k * every, s.t_end));
   }
   if (times.empty() || times.back() < s.t_end * (1.0 - 1e-12)) times.push_back(s.t_end);

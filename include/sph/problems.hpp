@@ -47,6 +47,10 @@ struct ProblemGenerator {
   std::string name;
   std::string description;
   Schema (*keys)();
+  // How many particles generate() would make, without making them, so that
+  // a scene too large for the machine is refused before anything is
+  // allocated (budget.hpp). An upper bound is fine; it need not be exact.
+  double (*particle_estimate)(const Scene&);
   InitialState<1> (*generate_1d)(const Scene&);
   InitialState<2> (*generate_2d)(const Scene&);
   InitialState<3> (*generate_3d)(const Scene&);
@@ -58,12 +62,16 @@ struct ProblemGenerator {
 };
 
 // Fills a ProblemGenerator from a struct with static members name,
-// description, keys(), generate<D>(), and optionally compare<D>() and
-// profile().
+// description, keys(), particle_estimate(), generate<D>(), and optionally
+// compare<D>() and profile().
 template <class P>
 ProblemGenerator make_generator() {
-  ProblemGenerator g{P::name, P::description, &P::keys,
-                     &P::template generate<1>, &P::template generate<2>,
+  ProblemGenerator g{P::name,
+                     P::description,
+                     &P::keys,
+                     &P::particle_estimate,
+                     &P::template generate<1>,
+                     &P::template generate<2>,
                      &P::template generate<3>};
   if constexpr (requires { &P::template compare<1>; }) {
     g.compare_1d = &P::template compare<1>;
@@ -90,6 +98,10 @@ void validate_initial_state(const Scene& scene);
 template <int D>
 std::optional<Comparison> compare_with_exact(const Scene& scene, const Particles<D>& particles,
                                              const Domain<D>& domain, double time);
+
+// The points of a lattice with `per_axis` points along each of `dimension`
+// axes, as a double: it may be far beyond what an integer holds.
+double lattice_points(double per_axis, int dimension);
 
 // Lattice helpers for generators: positions of a regular lattice filling
 // [lower, upper) with `counts` points per axis, offset by half a spacing.

@@ -59,6 +59,11 @@ struct NohImplosion {
     };
   }
 
+  // The whole lattice across the box; only the ball r < L is kept.
+  static double particle_estimate(const Scene& s) {
+    return lattice_points(2.0 * s.config.real("problem.radius") * s.resolution, s.dimension);
+  }
+
   template <int D>
   static InitialState<D> generate(const Scene& s) {
     if (s.eos != "ideal_gas")

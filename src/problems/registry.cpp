@@ -2,6 +2,7 @@
 // src/problems/NAME.cpp with a struct as in shock_tube.cpp, declare its
 // factory below and add one line to the list.
 #include <algorithm>
+#include <cmath>
 
 #include "sph/problems.hpp"
 #include "sph/scene.hpp"
@@ -39,6 +40,10 @@ const ProblemGenerator& find_generator(const std::string& name) {
   std::string known;
   for (const auto& g : problem_generators()) known += (known.empty() ? "" : ", ") + g.name;
   throw ConfigError("unknown problem generator '" + name + "'; known: " + known);
+}
+
+double lattice_points(double per_axis, int dimension) {
+  return std::pow(per_axis, dimension);
 }
 
 template <int D>

@@ -48,6 +48,10 @@ struct Sedov {
     };
   }
 
+  static double particle_estimate(const Scene& s) {
+    return lattice_points(s.resolution, s.dimension);
+  }
+
   static analytic::SedovTaylor exact(const Scene& s, int dimension) {
     try {
       return analytic::SedovTaylor(dimension, s.gamma, s.config.real("problem.energy"),

@@ -221,6 +221,14 @@ struct ShockTube {
     };
   }
 
+  // As if the denser state filled the whole double tube: an upper bound
+  // that needs none of layout()'s checks.
+  static double particle_estimate(const Scene& s) {
+    return 2.0 * s.config.real("problem.length") * s.resolution *
+           lattice_points(static_cast<double>(s.config.integer("problem.transverse_layers")),
+                          s.dimension - 1);
+  }
+
   template <int D>
   static InitialState<D> generate(const Scene& s) {
     const TubeLayout t = layout<D>(s);

@@ -29,6 +29,10 @@ struct SoundWave {
     };
   }
 
+  static double particle_estimate(const Scene& s) {
+    return lattice_points(s.resolution, s.dimension);
+  }
+
   static double sound_speed(const Scene& s) {
     if (s.eos == "isothermal") return s.isothermal_sound_speed;
     return std::sqrt(s.gamma * s.config.real("problem.pressure") / s.config.real("problem.density"));
@@ -123,6 +127,10 @@ struct UniformBox {
   static Schema keys() {
     return {positive_key("problem.density", 1.0, "density"),
             positive_key("problem.pressure", 1.0, "pressure")};
+  }
+
+  static double particle_estimate(const Scene& s) {
+    return lattice_points(s.resolution, s.dimension);
   }
 
   template <int D>
