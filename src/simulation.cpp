@@ -3,7 +3,10 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <charconv>
 #include <chrono>
+#include <cstring>
+#include <regex>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,6 +14,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "sph/atomic_file.hpp"
 #include "sph/integrate.hpp"
 #include "sph/json.hpp"
 #include "sph/provenance.hpp"
@@ -26,27 +30,127 @@ using Clock = std::chrono::steady_clock;
 
 constexpr const char* kSeriesName = "snapshots.xmf";  // the run's XDMF time series
 
+// Exactly the names this program writes (and their temporaries, see
+// atomic_file.hpp): --overwrite must not delete a user's snapshot_mine.h5,
+// and a snapshot_final.h5 beside the run must not stop a restart.
 bool is_own_output(const fs::path& p) {
+  static const std::regex own(
+      R"(\.?((snapshot_[0-9]{4,9}|failure)\.(h5|xmf)|snapshots\.xmf|scene\.toml|summary\.json))"
+      R"((\.tmp-[0-9]+)?|statistics\.csv)");
   const std::string name = p.filename().string();
-  return (name.rfind("snapshot_", 0) == 0 && (p.extension() == ".h5" || p.extension() == ".xmf")) ||
-         name == "statistics.csv" || name == "summary.json" || name == "scene.toml" ||
-         name == "failure.h5" || name == "failure.xmf" || name == kSeriesName ||
-         name.rfind(".snapshot_", 0) == 0 || name.rfind(".failure.", 0) == 0 ||
-         name.rfind("." + std::string(kSeriesName), 0) == 0;
+  std::smatch m;
+  // A temporary starts with '.', and only temporaries end in .tmp-PID.
+  return std::regex_match(name, m, own) && (name[0] == '.') == m[4].matched;
+}
+
+// The number in snapshot_NNNN.h5, or nothing for any other name.
+std::optional<int> snapshot_index(const fs::path& p) {
+  static const std::regex numbered(R"(snapshot_([0-9]{4,9})\.h5)");
+  std::smatch m;
+  const std::string name = p.filename().string();
+  if (!std::regex_match(name, m, numbered)) return std::nullopt;
+  return std::stoi(m[1].str());
 }
 
 // Every snapshot_NNNN.h5 in the folder, in order: after a restart in the
 // run's own folder the series still starts at the beginning of the run.
 std::vector<fs::path> snapshots_in(const fs::path& folder) {
   std::vector<fs::path> found;
-  for (const auto& entry : fs::directory_iterator(folder)) {
-    const std::string name = entry.path().filename().string();
-    if (entry.is_regular_file() && name.rfind("snapshot_", 0) == 0 &&
-        entry.path().extension() == ".h5")
-      found.push_back(entry.path());
-  }
+  for (const auto& entry : fs::directory_iterator(folder))
+    if (entry.is_regular_file() && snapshot_index(entry.path())) found.push_back(entry.path());
   std::sort(found.begin(), found.end());
   return found;
+}
+
+const char* const kStatisticsHeader =
+    "time,step,dt,mass,momentum_x,momentum_y,momentum_z,kinetic_energy,thermal_energy,"
+    "total_energy,wall_seconds";
+
+// Cuts statistics.csv back to the rows up to and including `step`, the step
+// of the snapshot a run continues from, so that the continued run neither
+// repeats nor loses a row; a line half-written when the run was killed goes
+// too. Returns whether the row of `step` itself is kept (then the continued
+// run must not write it again).
+bool cut_statistics(const fs::path& path, std::int64_t step) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line;
+  std::uintmax_t keep = 0;
+  bool has_step = false;
+  if (std::getline(in, line) && !in.eof() && line == kStatisticsHeader) {
+    keep = line.size() + 1;
+    while (std::getline(in, line) && !in.eof()) {  // eof: no newline, half-written
+      const auto first = line.find(','), second = line.find(',', first + 1);
+      if (first == std::string::npos || second == std::string::npos ||
+          std::count(line.begin(), line.end(), ',') != 10)
+        break;
+      const std::string field = line.substr(first + 1, second - first - 1);
+      std::int64_t row_step = -1;
+      const auto [end, error] = std::from_chars(field.data(), field.data() + field.size(), row_step);
+      if (error != std::errc() || end != field.data() + field.size() || row_step > step) break;
+      keep += line.size() + 1;
+      if (row_step == step) {
+        has_step = true;
+        break;
+      }
+    }
+  }
+  in.close();
+  fs::resize_file(path, keep);
+  return has_step;
+}
+
+// The shortest text that reads back as `x`.
+std::string shortest(double x) {
+  char text[32];
+  const auto end = std::to_chars(text, text + sizeof text, x).ptr;
+  return std::string(text, end);
+}
+
+template <int D>
+std::string box_text(const Domain<D>& d, int k) {
+  return "[" + shortest(d.lower[k]) + ", " + shortest(d.upper[k]) + ") " +
+         (d.periodic(k) ? "periodic" : "open");
+}
+
+// A restart snapshot must be a state of this scene: it used to be accepted
+// with another kernel, gamma, box or dimension, with coordinates outside the
+// box (silently wrapped) and with duplicate IDs. `fresh` is the scene's own
+// initial state, which gives the box and the particle count.
+template <int D>
+void validate_restart(const Snapshot<D>& snap, const InitialState<D>& fresh, const Scene& scene,
+                      const Kernel& kernel, const fs::path& path) {
+  const std::string from = "--restart " + path.string() + ": ";
+  auto refuse = [&](const std::string& what) { throw ConfigError(from + what); };
+  if (snap.info.kernel_name != kernel.name())
+    refuse("the snapshot was made with kernel '" + snap.info.kernel_name +
+           "' but the scene has kernel.name = '" + scene.kernel_name + "'");
+  if (scene.eos == "ideal_gas" && snap.info.gamma != scene.gamma)
+    refuse("the snapshot has adiabatic index " + shortest(snap.info.gamma) +
+           " but the scene has eos.gamma = " + shortest(scene.gamma));
+  for (int k = 0; k < D; ++k)
+    if (snap.domain.lower[k] != fresh.domain.lower[k] ||
+        snap.domain.upper[k] != fresh.domain.upper[k] ||
+        snap.domain.boundary[k] != fresh.domain.boundary[k])
+      refuse("the snapshot's box on axis " + std::to_string(k) + " is " + box_text(snap.domain, k) +
+             " but the scene's is " + box_text(fresh.domain, k));
+  const Particles<D>& p = snap.particles;
+  if (p.size() != fresh.particles.size())
+    refuse("the snapshot has " + std::to_string(p.size()) + " particles but the scene makes " +
+           std::to_string(fresh.particles.size()));
+  for (Eigen::Index i = 0; i < p.size(); ++i)
+    for (int k = 0; k < D; ++k) {
+      const double x = p.position(k, i);
+      const bool inside = snap.domain.periodic(k)
+                              ? x >= snap.domain.lower[k] && x < snap.domain.upper[k]
+                              : std::isfinite(x);
+      if (!inside)
+        refuse("particle " + std::to_string(p.id[i]) + " has coordinate " + std::to_string(k) +
+               " = " + shortest(x) + ", outside the box " + box_text(snap.domain, k));
+    }
+  std::vector<std::int64_t> ids(p.id.data(), p.id.data() + p.size());
+  std::sort(ids.begin(), ids.end());
+  if (const auto twin = std::adjacent_find(ids.begin(), ids.end()); twin != ids.end())
+    refuse("particle ID " + std::to_string(*twin) + " appears more than once");
 }
 
 std::string snapshot_name(int index) {
@@ -129,6 +233,8 @@ RunResult run(const Scene& scene, const RunOptions& options) {
         throw ConfigError(options.restart->string() +
                           " is a diagnostic snapshot of a failed run, written part-way through "
                           "a step: restart from the last snapshot_NNNN.h5 instead");
+    validate_restart<D>(snap, generate_initial_state<D>(scene), scene,
+                        Kernel::from_name(scene.kernel_name, D), *options.restart);
     state.particles = std::move(snap.particles);
     state.domain = snap.domain;
     time = snap.info.time;
@@ -147,34 +253,44 @@ RunResult run(const Scene& scene, const RunOptions& options) {
                                                   scene.isothermal_sound_speed),
                        scene.effects);
   auto integrator = make_integrator<D>(scene, rhs);
+  // Output index k belongs to output time k (1-based); 0 is the start.
+  std::size_t next_output = 0;
+  while (next_output < scene.output_times.size() &&
+         scene.output_times[next_output] <= time * (1.0 + 1e-14))
+    ++next_output;
+
   // Continuing a run in its own folder keeps what came before the restart
-  // point (with --overwrite, which replaces the later outputs).
+  // point (with --overwrite, which replaces the later outputs). The point is
+  // the snapshot's time, not its name, which may be the user's.
   std::optional<int> keep_through;
   if (options.restart && fs::exists(options.out_dir) &&
-      fs::equivalent(fs::absolute(*options.restart).parent_path(), options.out_dir)) {
-    const std::string stem = options.restart->stem().string();
-    if (stem.rfind("snapshot_", 0) == 0) keep_through = std::stoi(stem.substr(9));
-  }
+      fs::equivalent(fs::absolute(*options.restart).parent_path(), options.out_dir))
+    keep_through = static_cast<int>(next_output);
   prepare_output_directory(options.out_dir, options.overwrite, keep_through);
 
   Particles<D>& p = state.particles;
   RunResult result;
   result.particles = static_cast<std::size_t>(p.size());
-  {
-    std::ofstream scene_file(options.out_dir / "scene.toml");
-    scene_file << "# Resolved scene '" << scene.name << "' (defaults filled in), from "
-               << scene.source << "\n"
-               << scene.config.to_toml() << "\n";
-    if (!scene_file.flush())
-      throw std::runtime_error("cannot write " + (options.out_dir / "scene.toml").string());
-  }
-  const bool append = keep_through && fs::exists(options.out_dir / "statistics.csv");
-  std::ofstream stats(options.out_dir / "statistics.csv", append ? std::ios::app : std::ios::out);
-  if (!stats) throw std::runtime_error("cannot write " + (options.out_dir / "statistics.csv").string());
-  if (!append)
-    stats << "time,step,dt,mass,momentum_x,momentum_y,momentum_z,kinetic_energy,thermal_energy,"
-             "total_energy,wall_seconds\n";
+  // Whole or not at all: a full disk used to leave an empty scene.toml.
+  write_file_atomically(options.out_dir / "scene.toml",
+                        "# Resolved scene '" + scene.name + "' (defaults filled in), from " +
+                            scene.source + "\n" + scene.config.to_toml() + "\n",
+                        "scene file");
+  const fs::path stats_path = options.out_dir / "statistics.csv";
+  const bool append = keep_through && fs::exists(stats_path);
+  const bool has_restart_row = append && cut_statistics(stats_path, step);
+  std::ofstream stats(stats_path, append ? std::ios::app : std::ios::out);
+  if (!stats) throw std::runtime_error("cannot write " + stats_path.string());
+  if (!append || fs::file_size(stats_path) == 0) stats << kStatisticsHeader << '\n';
   stats << std::setprecision(17);
+  // The rows up to a snapshot reach the disk before the snapshot does, so
+  // that a kill -9 never leaves a snapshot whose rows are lost.
+  auto flush_statistics = [&] {
+    if (!stats.flush())
+      throw std::runtime_error("cannot write " + stats_path.string() + ": " +
+                               std::strerror(errno));
+    sync_to_disk(stats_path);
+  };
   auto write_statistics = [&](double dt) {
     const Totals t = compute_totals(p, scene.effects);
     stats << time << ',' << step << ',' << dt << ',' << t.mass << ',' << t.momentum[0] << ','
@@ -182,6 +298,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
           << t.total_energy() << ',' << elapsed() << '\n';
   };
   auto snapshot = [&](const fs::path& path) {
+    flush_statistics();
     SnapshotInfo info = make_info<D>(scene, kernel, time, step);
     info.run_summary = integrator->counters();
     info.run_summary.emplace_back("wall_seconds", elapsed());
@@ -189,12 +306,6 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     write_xdmf_series(options.out_dir / kSeriesName, snapshots_in(options.out_dir));
     return path;
   };
-
-  // Output index k belongs to output time k (1-based); 0 is the start.
-  std::size_t next_output = 0;
-  while (next_output < scene.output_times.size() &&
-         scene.output_times[next_output] <= time * (1.0 + 1e-14))
-    ++next_output;
 
   Progress progress(!options.quiet);
   try {
@@ -206,7 +317,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     const Totals start = compute_totals(p, scene.effects);
     if (!options.restart && options.write_initial_snapshot)
       result.snapshots.push_back(snapshot(options.out_dir / snapshot_name(0)));
-    write_statistics(0.0);
+    if (!has_restart_row) write_statistics(0.0);
     while (next_output < scene.output_times.size()) {
       const double t_stop = scene.output_times[next_output];
       while (time < t_stop) {
@@ -271,7 +382,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   }
   result.comparison = compare_with_exact<D>(scene, p, state.domain, time);
 
-  std::ofstream summary(options.out_dir / "summary.json");
+  std::ostringstream summary;
   summary << "{\n  \"scene\": " << json_string(scene.name) << ",\n  \"dimension\": " << D
           << ",\n  \"particles\": " << result.particles << ",\n  \"resolution\": "
           << json_number(scene.resolution) << ",\n  \"kernel\": " << json_string(scene.kernel_name)
@@ -296,9 +407,8 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     summary << (k ? ", " : "") << json_string(entries[k].first) << ": "
             << json_string(entries[k].second);
   summary << "}\n}\n";
-  if (!summary.flush() || !stats.flush())
-    throw std::runtime_error("cannot write summary.json or statistics.csv in " +
-                             options.out_dir.string());
+  flush_statistics();
+  write_file_atomically(options.out_dir / "summary.json", summary.str(), "run summary");
   return result;
 }
 
@@ -321,8 +431,8 @@ void prepare_output_directory(const fs::path& out_dir, bool overwrite,
         if (!entry.is_regular_file() || !is_own_output(entry.path())) continue;
         const std::string name = entry.path().filename().string();
         if (keep_through && (name == "statistics.csv" || name == "scene.toml")) continue;
-        if (keep_through && name.rfind("snapshot_", 0) == 0 &&
-            std::stoi(name.substr(9)) <= *keep_through)
+        if (keep_through && snapshot_index(entry.path()).value_or(-1) >= 0 &&
+            *snapshot_index(entry.path()) <= *keep_through)
           continue;
         fs::remove(entry.path());
       }
@@ -351,7 +461,21 @@ SnapshotComparison compare_impl(const fs::path& path, std::optional<fs::path> pr
   out.dimension = D;
   out.time = snap.info.time;
   out.particles = static_cast<std::size_t>(snap.particles.size());
-  out.comparison = compare_with_exact<D>(scene, snap.particles, snap.domain, snap.info.time);
+  // A NaN in the compared fields used to give L1 = null and exit 0.
+  const Particles<D>& p = snap.particles;
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    const char* bad = !p.position.col(i).allFinite()   ? "Coordinates"
+                      : !p.velocity.col(i).allFinite() ? "Velocities"
+                      : !std::isfinite(p.density[i])   ? "Densities"
+                      : !std::isfinite(p.pressure[i])  ? "Pressures"
+                                                       : nullptr;
+    if (bad)
+      throw std::runtime_error("snapshot '" + path.string() + "': PartType0/" + bad +
+                               " of particle ID " + std::to_string(p.id[i]) +
+                               " is not finite; there is nothing to compare");
+  }
+  out.comparison = compare_with_exact<D>(scene, p, snap.domain, snap.info.time);
+
   if (profile_csv) {
     const ProblemGenerator& g = find_generator(scene.generator);
     if (!g.profile)
