@@ -1,7 +1,7 @@
 # One GoogleTest executable per folder; ctest labels follow the folder
-# (unit, regression, stability) so `ctest -L unit` runs one kind.
+# (unit, regression, stability, fuzz) so `ctest -L unit` runs one kind.
 include(GoogleTest)
-foreach(kind unit regression stability)
+foreach(kind unit regression stability fuzz)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${kind}/*.cpp)
   if(sources)
     add_executable(test_${kind} ${sources})

@@ -94,7 +94,7 @@ TEST(Restart, InItsOwnFolderKeepsTheEarlierOutputs) {
   EXPECT_TRUE(std::filesystem::exists(out.path() / "snapshot_0001.h5"));
   EXPECT_TRUE(std::filesystem::exists(out.path() / "snapshot_0002.h5"));
   EXPECT_TRUE(std::filesystem::exists(out.path() / "snapshot_0004.h5"));
-  EXPECT_GT(rows(), rows_before);  // appended, not truncated
+  EXPECT_EQ(rows(), rows_before);  // the same rows again: none lost, none repeated
   EXPECT_EQ(second.snapshots.back().filename(), "snapshot_0004.h5");
 }
 
