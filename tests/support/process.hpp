@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -37,12 +38,13 @@ struct ProcessOptions {
   long file_size_limit = -1;  // bytes; -1 for none
 };
 
-// Runs `argv` (argv[0] is the program) with stdout and stderr captured in
-// files under `scratch`, which must exist.
-inline ProcessResult run_process(const std::vector<std::string>& argv,
-                                 const std::filesystem::path& scratch,
-                                 const ProcessOptions& options = {}) {
+// Starts `argv` (argv[0] is the program) with stdout and stderr going to
+// files under `scratch`, which must exist; returns at once.
+inline pid_t start_process(const std::vector<std::string>& argv,
+                           const std::filesystem::path& scratch,
+                           const ProcessOptions& options = {}) {
   const auto out_path = scratch / "stdout.txt", err_path = scratch / "stderr.txt";
+  std::fflush(nullptr);  // or the child writes the parent's buffered output again
   const pid_t child = ::fork();
   if (child == 0) {
     if (!std::freopen(out_path.c_str(), "w", stdout) ||
@@ -61,6 +63,15 @@ inline ProcessResult run_process(const std::vector<std::string>& argv,
     ::execv(args[0], args.data());
     ::_exit(127);
   }
+  return child;
+}
+
+// Runs `argv` as start_process does and waits, at most options.timeout_seconds.
+inline ProcessResult run_process(const std::vector<std::string>& argv,
+                                 const std::filesystem::path& scratch,
+                                 const ProcessOptions& options = {}) {
+  const auto out_path = scratch / "stdout.txt", err_path = scratch / "stderr.txt";
+  const pid_t child = start_process(argv, scratch, options);
   ProcessResult r;
   int status = 0;
   const auto deadline =
