@@ -353,7 +353,9 @@ TEST(SnapshotWrite, FullDiskDefect1FailsCleanlyAndKeepsEarlierSnapshots) {
   EXPECT_NE(message.find(later.string()), std::string::npos) << message;
   EXPECT_NE(message.find(std::strerror(EFBIG)), std::string::npos) << message;
   EXPECT_EQ(message.find('\n'), std::string::npos) << "one line: " << message;
-  EXPECT_EQ(dir.entries(), std::vector<fs::path>{"snapshot_0000.h5"});
+  auto left = dir.entries();
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<fs::path>{"snapshot_0000.h5", "snapshot_0000.xmf"}));
   EXPECT_EQ(sph::read_snapshot<3>(earlier).particles.size(), 10);
 }
 
