@@ -77,9 +77,11 @@ void check_budget(const Scene& scene, double snapshots) {
                       " snapshots, more than limits.max_snapshots = " + figure(max_snapshots) +
                       "; raise output.every or limits.max_snapshots");
   const Budget b = estimate_budget(scene, snapshots);
-  const std::string makes = "problem.resolution = " + figure(scene.resolution) + " makes about " +
-                            figure(b.particles) + " particles in " +
-                            std::to_string(scene.dimension) + "D";
+  const std::string makes =
+      (scene.generator == "file"
+           ? "problem.file holds "
+           : "problem.resolution = " + figure(scene.resolution) + " makes about ") +
+      figure(b.particles) + " particles in " + std::to_string(scene.dimension) + "D";
   const double max_particles = static_cast<double>(c.integer("limits.max_particles"));
   const double memory = machine_memory_bytes();
   if (!(b.particles <= max_particles))
@@ -100,6 +102,24 @@ void check_budget(const Scene& scene, double snapshots) {
                       ", more than limits.max_output_gb = " + figure(max_output / 1e9) +
                       "; raise output.every, lower problem.resolution or raise "
                       "limits.max_output_gb");
+}
+
+void check_run_length(const Scene& scene, double time, double largest_step) {
+  // A step may grow by orders of magnitude during a run (a blast cools), so
+  // only a run that would need more than a thousand times the allowed steps
+  // at its first step is refused: it cannot finish within time.max_steps.
+  constexpr double kGrowth = 1000.0;
+  // A first step below time.dt_floor is a time-step collapse, which the run
+  // reports itself at step 1, with the particle and a diagnostic snapshot.
+  if (largest_step < scene.dt_floor) return;
+  const double steps = (scene.t_end - time) / largest_step;
+  const double allowed = static_cast<double>(scene.max_steps);
+  if (!(steps <= kGrowth * allowed))
+    throw ConfigError(scene.source + ": time.end = " + figure(scene.t_end) + " needs about " +
+                      figure(steps) + " steps of at most " + figure(largest_step) +
+                      " each (the first step's CFL limit), more than " + figure(kGrowth) +
+                      " times time.max_steps = " + figure(allowed) +
+                      "; lower time.end or raise time.max_steps");
 }
 
 }  // namespace sph

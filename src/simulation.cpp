@@ -6,6 +6,7 @@
 #include <charconv>
 #include <chrono>
 #include <cstring>
+#include <limits>
 #include <regex>
 #include <cmath>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include <sstream>
 
 #include "sph/atomic_file.hpp"
+#include "sph/budget.hpp"
 #include "sph/integrate.hpp"
 #include "sph/json.hpp"
 #include "sph/provenance.hpp"
@@ -153,6 +155,23 @@ void validate_restart(const Snapshot<D>& snap, const InitialState<D>& fresh, con
     refuse("particle ID " + std::to_string(*twin) + " appears more than once");
 }
 
+// An upper bound of the first step, from the initial state alone: the CFL
+// step is cfl h_i / v_sig,i and the force pass makes v_sig,i at least half
+// of c_i + c_j >= c_i / 2 (hydro.cpp), so dt <= 2 cfl h_i / c_i for every i.
+template <int D>
+double largest_first_step(const Scene& scene, const Particles<D>& p) {
+  if (scene.fixed_dt > 0.0) return scene.fixed_dt;
+  double bound = std::numeric_limits<double>::infinity();
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    const double c = scene.eos == "isothermal"
+                         ? scene.isothermal_sound_speed
+                         : std::sqrt(scene.gamma * (scene.gamma - 1.0) *
+                                     std::max(p.internal_energy[i], 0.0));
+    if (c > 0.0) bound = std::min(bound, 2.0 * scene.cfl * p.smoothing_length[i] / c);
+  }
+  return bound;
+}
+
 std::string snapshot_name(int index) {
   std::ostringstream out;
   out << "snapshot_" << std::setw(4) << std::setfill('0') << index << ".h5";
@@ -245,6 +264,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   } else {
     state = generate_initial_state<D>(scene);
   }
+  check_run_length(scene, time, largest_first_step(scene, state.particles));
   const Kernel kernel = Kernel::from_name(scene.kernel_name, D);
   RightHandSide<D> rhs(state.domain, kernel,
                        DensitySettings{scene.eta, scene.h_tolerance,

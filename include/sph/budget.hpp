@@ -29,6 +29,12 @@ Budget estimate_budget(const Scene& scene, double snapshots);
 // Throws ConfigError naming the key to change when a figure passes its limit.
 void check_budget(const Scene& scene, double snapshots);
 
+// Refuses a time.end the run cannot reach within time.max_steps: `time` is
+// where it starts and `largest_step` an upper bound of its first step (a
+// time.end of 1e308 used to run for ever, statistics.csv growing 11 MB in
+// 30 s).
+void check_run_length(const Scene& scene, double time, double largest_step);
+
 // Physical memory of this machine, in bytes.
 double machine_memory_bytes();
 

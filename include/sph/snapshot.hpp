@@ -112,6 +112,12 @@ template <int D>
 InitialConditions<D> read_initial_conditions(const std::filesystem::path& path,
                                              double swift_h_per_h);
 
+// The rows of PartType0/Coordinates in an initial-conditions file, read
+// without reading the particles (budget.hpp refuses a file too large before
+// it is loaded); 0 when the file cannot be read, which
+// read_initial_conditions then reports with the reason.
+std::int64_t initial_conditions_particle_count(const std::filesystem::path& path);
+
 // The temporary name write_snapshot uses for `path` in this process.
 std::filesystem::path snapshot_temporary_path(const std::filesystem::path& path);
 

@@ -1031,6 +1031,29 @@ Snapshot<D> read_snapshot(const fs::path& path) {
   return s;
 }
 
+std::int64_t initial_conditions_particle_count(const fs::path& path) {
+  silence_hdf5();
+  try {
+    File f(path, "initial conditions", true);
+    f.open();
+    if (!f.has_link(f.id(), "PartType0")) return 0;
+    Hid g = f.open_group("PartType0");
+    if (!f.has_link(g.get(), "Coordinates")) return 0;
+    Hid dataset = f.check(H5Dopen2(g.get(), "Coordinates", H5P_DEFAULT), H5Dclose,
+                          "cannot open PartType0/Coordinates");
+    Hid space = f.check(H5Dget_space(dataset.get()), H5Sclose, "cannot read its shape");
+    std::array<hsize_t, 2> dims{0, 0};
+    if (H5Sget_simple_extent_ndims(space.get()) < 1 ||
+        H5Sget_simple_extent_ndims(space.get()) > 2)
+      return 0;
+    H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
+    return static_cast<std::int64_t>(dims[0]);
+  } catch (const std::exception&) {
+    H5Eclear2(H5E_DEFAULT);
+    return 0;
+  }
+}
+
 template <int D>
 InitialConditions<D> read_initial_conditions(const fs::path& path, double swift_h_per_h) {
   silence_hdf5();

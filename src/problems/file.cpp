@@ -45,6 +45,10 @@ struct FileInitialConditions {
     return path;  // the reader reports that it does not exist
   }
 
+  static double particle_estimate(const Scene& s) {
+    return static_cast<double>(initial_conditions_particle_count(resolve_path(s)));
+  }
+
   template <int D>
   static InitialState<D> generate(const Scene& s) {
     const Kernel kernel = Kernel::from_name(s.kernel_name, D);
