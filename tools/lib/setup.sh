@@ -30,12 +30,16 @@ sph_install_packages() {
 }
 
 # sph_build BUILD_DIR [cmake options...]: configure once, then build incrementally.
+# SPH_BUILD_TARGETS (e.g. "sph") limits the build to those targets: a first
+# tools/run then compiles the program only, not the tests and benchmarks.
 sph_build() {
   local dir="$1"; shift
   if [[ ! -f "$dir/CMakeCache.txt" ]]; then
     cmake -S "$SPH_ROOT" -B "$dir" "$@" >/dev/null
   fi
-  if ! cmake --build "$dir" --parallel "$(nproc)" >"$dir/build.log" 2>&1; then
+  local targets=()
+  for target in ${SPH_BUILD_TARGETS:-}; do targets+=(--target "$target"); done
+  if ! cmake --build "$dir" "${targets[@]}" --parallel "$(nproc)" >"$dir/build.log" 2>&1; then
     grep -E -A5 'error|Error' "$dir/build.log" | head -60 >&2
     echo "build failed; full log: $dir/build.log" >&2
     exit 1
