@@ -20,6 +20,7 @@
 #include "sph/integrate.hpp"
 #include "sph/json.hpp"
 #include "sph/provenance.hpp"
+#include "sph/run_log.hpp"
 #include "sph/snapshot.hpp"
 
 namespace sph {
@@ -178,42 +179,6 @@ std::string snapshot_name(int index) {
   return out.str();
 }
 
-std::string format_duration(double seconds) {
-  std::ostringstream out;
-  if (!std::isfinite(seconds)) return "?";
-  const long s = std::lround(seconds);
-  if (s >= 3600) out << s / 3600 << "h" << std::setw(2) << std::setfill('0') << (s % 3600) / 60 << "m";
-  else if (s >= 60) out << s / 60 << "m" << std::setw(2) << std::setfill('0') << s % 60 << "s";
-  else out << std::fixed << std::setprecision(1) << seconds << "s";
-  return out.str();
-}
-
-// The on-terminal progress line: rewritten in place, at most 5 times a second.
-class Progress {
- public:
-  explicit Progress(bool enabled) : enabled_(enabled && isatty(fileno(stderr))) {}
-  void update(std::int64_t step, double t, double t_end, double dt, std::size_t n, double elapsed,
-              bool force = false) {
-    if (!enabled_) return;
-    const auto now = Clock::now();
-    if (!force && now - last_ < std::chrono::milliseconds(200)) return;
-    last_ = now;
-    const double fraction = t / t_end;
-    const double remaining = fraction > 0 ? elapsed * (1.0 - fraction) / fraction : NAN;
-    std::fprintf(stderr, "\r\033[Kstep %lld  t %.5g / %.5g  dt %.3g  N %zu  elapsed %s  remaining %s",
-                 static_cast<long long>(step), t, t_end, dt, n, format_duration(elapsed).c_str(),
-                 format_duration(remaining).c_str());
-    std::fflush(stderr);
-  }
-  void finish() {
-    if (enabled_) std::fprintf(stderr, "\n");
-  }
-
- private:
-  bool enabled_;
-  Clock::time_point last_{};
-};
-
 template <int D>
 SnapshotInfo make_info(const Scene& scene, const Kernel& kernel, double time, std::int64_t step) {
   SnapshotInfo info;
@@ -291,6 +256,8 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   Particles<D>& p = state.particles;
   RunResult result;
   result.particles = static_cast<std::size_t>(p.size());
+  RunLog log(options.quiet, scene.t_end, options.heartbeat_seconds);
+  log.banner(run_banner(scene, result.particles, options.out_dir));
   // Whole or not at all: a full disk used to leave an empty scene.toml.
   write_file_atomically(options.out_dir / "scene.toml",
                         "# Resolved scene '" + scene.name + "' (defaults filled in), from " +
@@ -316,6 +283,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     stats << time << ',' << step << ',' << dt << ',' << t.mass << ',' << t.momentum[0] << ','
           << t.momentum[1] << ',' << t.momentum[2] << ',' << t.kinetic << ',' << t.thermal << ','
           << t.total_energy() << ',' << elapsed() << '\n';
+    stats.flush();  // a batch job's statistics can be read while it runs
   };
   auto snapshot = [&](const fs::path& path) {
     flush_statistics();
@@ -324,10 +292,10 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     info.run_summary.emplace_back("wall_seconds", elapsed());
     write_snapshot<D>(path, p, state.domain, info);
     write_xdmf_series(options.out_dir / kSeriesName, snapshots_in(options.out_dir));
+    log.snapshot(path.filename().string(), step, time, elapsed());
     return path;
   };
 
-  Progress progress(!options.quiet);
   try {
     if (options.restart)
       integrator->resume(p, time);
@@ -357,13 +325,12 @@ RunResult run(const Scene& scene, const RunOptions& options) {
           throw StateError("time.max_steps = " + std::to_string(scene.max_steps) +
                            " reached at time " + std::to_string(time) + " before time.end");
         }
-        progress.update(step, time, scene.t_end, dt, result.particles, elapsed());
+        log.step(step, time, dt, result.particles, elapsed());
       }
       ++next_output;
       result.snapshots.push_back(snapshot(options.out_dir / snapshot_name(static_cast<int>(next_output))));
     }
-    progress.update(step, time, scene.t_end, integrator->last_step(), result.particles, elapsed(), true);
-    progress.finish();
+    log.finish();
     const Totals end = compute_totals(p, scene.effects);
     result.energy_error = std::abs(end.total_energy() - start.total_energy()) /
                           std::max(std::abs(start.total_energy()), 1e-300);
@@ -375,7 +342,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
                                        std::abs(end.momentum[k] - start.momentum[k]) /
                                            std::max(momentum_scale, 1e-300));
   } catch (const std::exception&) {
-    progress.finish();
+    log.finish();
     stats.flush();
     try {
       // The state may be part-way through a step (positions drifted,

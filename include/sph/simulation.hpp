@@ -19,6 +19,7 @@ struct RunOptions {
   std::filesystem::path out_dir;
   bool overwrite = false;
   bool quiet = false;
+  double heartbeat_seconds = 60;  // off a terminal, a progress line at least this often
   std::optional<std::filesystem::path> restart;
   bool write_initial_snapshot = true;
 };

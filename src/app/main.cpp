@@ -3,20 +3,24 @@
 // returns 0 on success, 2 for bad input (scene, arguments), 1 for a run that
 // failed (non-physical state, unreadable snapshot).
 #include <CLI/CLI.hpp>
+#include <omp.h>
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
 
 #include "sph/config.hpp"
+#include "sph/interpolate.hpp"
 #include "sph/json.hpp"
 #include "sph/kernel.hpp"
 #include "sph/problems.hpp"
 #include "sph/provenance.hpp"
 #include "sph/scene.hpp"
 #include "sph/simulation.hpp"
+#include "sph/snapshot.hpp"
 
 namespace fs = std::filesystem;
 
@@ -103,7 +107,7 @@ void print_comparison(const sph::Comparison& c) {
 
 int command_run(const std::string& scene_arg, const std::vector<std::string>& sets,
                 std::string out, bool overwrite, bool dry_run, bool quiet,
-                const std::string& restart) {
+                const std::string& restart, double log_interval) {
   const fs::path file = sph::find_scene_file(scene_arg);
   const sph::Scene scene = sph::load_scene(file, sets);
   if (dry_run) {
@@ -118,6 +122,7 @@ int command_run(const std::string& scene_arg, const std::vector<std::string>& se
   options.out_dir = out.empty() ? fs::path("output") / scene.name : fs::path(out);
   options.overwrite = overwrite;
   options.quiet = quiet;
+  options.heartbeat_seconds = log_interval;
   if (!restart.empty()) options.restart = fs::path(restart);
   const sph::RunResult r = sph::run_scene(scene, options);
   std::cout << "Scene '" << scene.name << "': " << r.particles << " particles, " << scene.dimension
@@ -164,6 +169,39 @@ int command_compare(const std::string& snapshot, const std::string& format,
   return 0;
 }
 
+template <int D>
+sph::PixelMap map_of(const fs::path& snapshot, const std::string& field, int pixels, double z,
+                     double& time) {
+  const sph::Snapshot<D> snap = sph::read_snapshot<D>(snapshot);
+  time = snap.info.time;
+  const sph::Kernel kernel = sph::Kernel::from_name(snap.info.kernel_name, D);
+  return sph::interpolate_map<D>(snap.particles, snap.domain, kernel, field, pixels, z);
+}
+
+// A text grid: one '#' line of key=value pairs, then ny rows of nx values
+// (row 0 at the lowest y), which numpy.loadtxt reads as it is.
+int command_map(const std::string& snapshot, const std::string& field, int pixels, double z,
+                const std::string& out) {
+  if (!fs::is_regular_file(snapshot))
+    throw sph::ConfigError("snapshot '" + snapshot + "' does not exist");
+  const int d = sph::snapshot_dimension(snapshot);
+  double time = 0;
+  const sph::PixelMap map = d == 2   ? map_of<2>(snapshot, field, pixels, z, time)
+                            : d == 3 ? map_of<3>(snapshot, field, pixels, z, time)
+                                     : map_of<1>(snapshot, field, pixels, z, time);
+  std::ofstream file(out);
+  file << std::setprecision(17) << "# field=" << map.field << " dimension=" << d
+       << " time=" << time << " nx=" << map.nx << " ny=" << map.ny << " x0=" << map.x0
+       << " x1=" << map.x1 << " y0=" << map.y0 << " y1=" << map.y1 << " z=" << map.slice_z
+       << "\n" << std::setprecision(9);
+  for (int iy = 0; iy < map.ny; ++iy)
+    for (int ix = 0; ix < map.nx; ++ix)
+      file << map.values[static_cast<std::size_t>(iy) * map.nx + ix]
+           << (ix + 1 < map.nx ? ' ' : '\n');
+  if (!file.flush()) throw std::runtime_error("cannot write " + out);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -199,6 +237,13 @@ int main(int argc, char** argv) {
   run->add_flag("--dry-run", dry_run, "print the resolved scene and exit");
   run->add_flag("--quiet", quiet, "no progress line");
   run->add_option("--restart", restart, "continue from this snapshot");
+  int threads = 0;
+  run->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS, else all cores)")
+      ->check(CLI::Range(1, 4096));
+  double log_interval = 60;
+  run->add_option("--log-interval", log_interval,
+                  "seconds between progress lines when stdout is not a terminal")
+      ->check(CLI::NonNegativeNumber);
 
   auto* compare = app.add_subcommand("compare", "error of a snapshot against the exact solution");
   std::string snapshot, compare_format = "table", profile;
@@ -210,16 +255,32 @@ int main(int argc, char** argv) {
   compare->add_option("--samples", samples, "points in the exact profile")
       ->check(CLI::PositiveNumber);
 
+  auto* map = app.add_subcommand(
+      "map", "SPH interpolation of a 2D snapshot, or a slice of a 3D one, onto pixels");
+  std::string map_snapshot, map_field = "density", map_out;
+  int map_pixels = 256;
+  double map_z = std::nan("");
+  map->add_option("snapshot", map_snapshot, "snapshot file")->required();
+  map->add_option("--field", map_field, "density, pressure, internal_energy or speed")
+      ->check(CLI::IsMember(sph::map_fields()));
+  map->add_option("--pixels", map_pixels, "pixels along the longer side")
+      ->check(CLI::Range(1, 8192));
+  map->add_option("--z", map_z, "3D: height of the slice (default: the middle of the box)");
+  map->add_option("--out", map_out, "text file to write (rows of pixel values)")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
 
+  // Before anything reads the thread count: provenance() records it.
+  if (threads > 0) omp_set_num_threads(threads);
   try {
     if (*kernels) return command_kernels(kernels_format, eta);
     if (*list) return command_list();
-    if (*run) return command_run(scene_arg, sets, out, overwrite, dry_run, quiet, restart);
+    if (*run) return command_run(scene_arg, sets, out, overwrite, dry_run, quiet, restart, log_interval);
+    if (*map) return command_map(map_snapshot, map_field, map_pixels, map_z, map_out);
     if (*compare) return command_compare(snapshot, compare_format, profile, samples);
   } catch (const sph::ConfigError& e) {
     std::cerr << "error: " << e.what() << "\n";

@@ -686,4 +686,97 @@ TEST_F(Cli, CompareRejectsAMissingFile) {
   EXPECT_TRUE(contains(r.err, "does not exist"));
 }
 
+// A batch job (stdout not a terminal) logs the banner first, then a line per
+// snapshot, then the summary; the banner names what a reader needs to know.
+TEST_F(Cli, BatchLogStartsWithTheBannerAndHasALinePerSnapshot) {
+  const Result r = run("run sod " + kTinyRun + " --set output.every=0.005 --threads 2 --out " +
+                       quote(dir() / "out"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(r.out.rfind(std::string("sph ") + SPH_VERSION, 0), 0u) << r.out;
+  for (const char* item : {"scene 'sod'", "1D, N = 90", "cubic_spline", "leapfrog",
+                           "artificial_viscosity", "threads     2"})
+    EXPECT_TRUE(contains(r.out, item)) << item << "\n" << r.out;
+  const auto banner_end = r.out.find("  output ");
+  const auto first = r.out.find("wrote snapshot_0000.h5");
+  const auto last = r.out.find("wrote snapshot_0002.h5");
+  const auto summary = r.out.find("Scene 'sod': 90 particles");
+  ASSERT_NE(first, std::string::npos) << r.out;
+  ASSERT_NE(last, std::string::npos) << r.out;
+  EXPECT_LT(banner_end, first);
+  EXPECT_LT(first, r.out.find("wrote snapshot_0001.h5"));
+  EXPECT_LT(last, summary);
+  EXPECT_TRUE(contains(r.out.substr(last), "ETA")) << r.out;
+}
+
+TEST_F(Cli, LogIntervalZeroLogsEveryStep) {
+  const Result r = run("run sod " + kTinyRun + " --log-interval 0 --out " + quote(dir() / "out"));
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_TRUE(contains(r.out, "step 1  t ")) << r.out;
+  EXPECT_TRUE(contains(r.out, "step 2  t ")) << r.out;
+  const Result quiet = run("run sod " + kTinyRun + " --quiet --log-interval 0 --out " +
+                           quote(dir() / "quiet"));
+  ASSERT_EQ(quiet.status, 0) << quiet.err;
+  EXPECT_FALSE(contains(quiet.out, "step 1  t ")) << quiet.out;
+  EXPECT_FALSE(contains(quiet.out, "wrote snapshot")) << quiet.out;
+}
+
+TEST_F(Cli, ThreadsAreSetAndRecordedInTheSummary) {
+  for (const char* threads : {"1", "2"}) {
+    const fs::path out = dir() / threads;
+    const Result r = run("run sod " + kTinyRun + " --quiet --threads " + threads + " --out " +
+                         quote(out));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_TRUE(contains(read_file(out / "summary.json"),
+                         std::string("\"threads\": \"") + threads + "\""))
+        << read_file(out / "summary.json");
+  }
+}
+
+TEST_F(Cli, BadThreadsOrLogIntervalExitTwoAndWriteNothing) {
+  for (const char* bad : {"--threads 0", "--threads two", "--log-interval -1"}) {
+    const Result r = run("run sod " + kTinyRun + " " + bad + " --out " + quote(dir() / "out"));
+    EXPECT_EQ(r.status, 2) << bad;
+    EXPECT_TRUE(contains(r.err, std::string(bad).substr(0, std::string(bad).find(' '))))
+        << bad << ": " << r.err;
+    EXPECT_FALSE(fs::exists(dir() / "out")) << bad;
+  }
+}
+
+// `sph map` interpolates with the snapshot's kernel: a 2D uniform box maps
+// to its density everywhere; a 1D snapshot or a slice outside the box is
+// refused with exit 2.
+TEST_F(Cli, MapOfAUniform2DBoxIsFlatAndBadRequestsExitTwo) {
+  const fs::path scene = dir() / "box.toml";
+  write_file(scene,
+             "[problem]\ngenerator = \"uniform_box\"\ndimension = 2\nresolution = 16\n"
+             "density = 2.0\n[time]\nend = 0.001\n[output]\nevery = 0\n");
+  ASSERT_EQ(run("run " + quote(scene) + " --quiet --out " + quote(dir() / "box")).status, 0);
+  const fs::path grid = dir() / "map.txt";
+  const Result r = run("map " + quote(dir() / "box" / "snapshot_0001.h5") + " --pixels 20 --out " +
+                       quote(grid));
+  ASSERT_EQ(r.status, 0) << r.err;
+  std::istringstream lines(read_file(grid));
+  std::string header;
+  std::getline(lines, header);
+  EXPECT_TRUE(contains(header, "field=density dimension=2")) << header;
+  EXPECT_TRUE(contains(header, "nx=20 ny=20")) << header;
+  int count = 0;
+  double value = 0;
+  while (lines >> value) {
+    EXPECT_NEAR(value, 2.0, 0.02);
+    ++count;
+  }
+  EXPECT_EQ(count, 400);
+
+  ASSERT_EQ(run("run sod " + kTinyRun + " --quiet --out " + quote(dir() / "sod")).status, 0);
+  const Result one_d = run("map " + quote(dir() / "sod" / "snapshot_0001.h5") + " --out " +
+                           quote(dir() / "m1.txt"));
+  EXPECT_EQ(one_d.status, 2);
+  EXPECT_TRUE(contains(one_d.err, "2D or 3D")) << one_d.err;
+  const Result bad_field = run("map " + quote(dir() / "box" / "snapshot_0001.h5") +
+                               " --field colour --out " + quote(dir() / "m2.txt"));
+  EXPECT_EQ(bad_field.status, 2);
+  EXPECT_TRUE(contains(bad_field.err, "density")) << bad_field.err;
+}
+
 }  // namespace
