@@ -45,6 +45,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib import ticker  # noqa: E402
+from sph_paths import default_sph  # noqa: E402
 import numpy as np  # noqa: E402
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -80,9 +81,8 @@ COLUMNS = ["scene", "dimension", "particles", "resolution", "kernel", "eta", "in
 TAIL_COLUMNS = ["repeats", "wall_seconds_min", "wall_seconds_max", "status", "message"]
 SHORT_METHOD = {"heun_euler_2": "HE2", "bogacki_shampine_3": "BS3", "zonneveld_4": "Z4",
                 "dormand_prince_5": "DP5"}
-MARKERS = {"leapfrog": "o", "heun_euler_2": "v", "bogacki_shampine_3": "^", "zonneveld_4": "D",
-           "dormand_prince_5": "s"}
-COLOUR_MAPS = ["Blues", "Oranges", "Greens", "Purples", "Reds", "Greys"]
+# Markers in the order the integrator settings first appear in a sweep.
+INTEGRATOR_MARKERS = ["o", "^", "v", "s", "D", "P", "X", "*", "<", ">", "h"]
 
 
 class UsageError(Exception):
@@ -172,7 +172,7 @@ examples:
     parser.add_argument("--out", metavar="DIR",
                         default=os.path.join(REPO, "output", "accuracy_cost"),
                         help="output folder (default: %(default)s)")
-    parser.add_argument("--sph", metavar="PATH", default=os.path.join(REPO, "build", "bin", "sph"),
+    parser.add_argument("--sph", metavar="PATH", default=default_sph(),
                         help="sph binary (default: %(default)s)")
     parser.add_argument("--quick", action="store_true", help="a tiny sweep for tests (seconds)")
     parser.add_argument("--scene", metavar="SCENE",
@@ -753,22 +753,55 @@ def write_markdown(path, args, plan, repeats, rows, skipped, elapsed):
 
 
 def series_styles(keys):
-    kernels = []
+    """A colour per kernel and a marker per integrator setting: the legend then
+    needs one entry per kernel and one per integrator, not one per series."""
+    kernels, integrators = [], []
     for key in keys:
-        if key[0] not in kernels:
-            kernels.append(key[0])
+        if key[:2] not in kernels:
+            kernels.append(key[:2])
+        if key[2:] not in integrators:
+            integrators.append(key[2:])
+    colours = plt.get_cmap("tab10").colors
     styles = {}
-    for k, kernel in enumerate(kernels):
-        mine = [key for key in keys if key[0] == kernel]
-        cmap = plt.get_cmap(COLOUR_MAPS[k % len(COLOUR_MAPS)])
-        for j, key in enumerate(mine):
-            # Leapfrog (the default) gets the full colour, ARKODE settings lighter shades.
-            lead = key[2] == "leapfrog" or len(mine) == 1
-            shade = 0.9 if lead else 0.35 + 0.45 * j / (len(mine) - 1)
-            marker = MARKERS.get(key[2] if key[2] == "leapfrog" else key[3], "P")
-            styles[key] = {"color": cmap(shade), "marker": marker,
-                           "linewidth": 2.0 if key[2] == "leapfrog" else 0.8}
+    for key in keys:
+        leapfrog = key[2] == "leapfrog"
+        styles[key] = {"color": colours[kernels.index(key[:2]) % len(colours)],
+                       "marker": INTEGRATOR_MARKERS[integrators.index(key[2:])
+                                                    % len(INTEGRATOR_MARKERS)],
+                       "linewidth": 1.8 if leapfrog else 0.8,
+                       "linestyle": "-" if leapfrog else "--"}
     return styles
+
+
+def kernel_label(key):
+    return key[0] if key[1] is None else f"{key[0]} η={eta_text(key[1])}"
+
+
+def add_legends(ax, keys, styles, kernel_notes=None, extra=()):
+    """Two legends beside the axes: kernels by colour, integrators by marker
+    (plus `extra` handles such as the Pareto front)."""
+    from matplotlib.lines import Line2D
+    kernel_handles, integrator_handles, seen = [], [], set()
+    for key in keys:
+        if key[:2] not in seen:
+            seen.add(key[:2])
+            note = (kernel_notes or {}).get(key[:2])
+            kernel_handles.append(Line2D([], [], color=styles[key]["color"], linewidth=2.5,
+                                         label=kernel_label(key) + (f" ({note})" if note else "")))
+    seen = set()
+    for key in keys:
+        if key[2:] not in seen:
+            seen.add(key[2:])
+            integrator_handles.append(Line2D(
+                [], [], color="dimgrey", marker=styles[key]["marker"], markersize=7,
+                linestyle=styles[key]["linestyle"], linewidth=styles[key]["linewidth"],
+                label=integrator_label(*key[2:])))
+    first = ax.legend(handles=kernel_handles, title="kernel (colour)", loc="upper left",
+                      bbox_to_anchor=(1.01, 1.0), fontsize=8, title_fontsize=8, frameon=False)
+    ax.add_artist(first)
+    ax.legend(handles=integrator_handles + list(extra), title="integrator (marker)",
+              loc="upper left", bbox_to_anchor=(1.01, 0.55), fontsize=8, title_fontsize=8,
+              frameon=False)
 
 
 def finish_axes(ax):
@@ -778,9 +811,7 @@ def finish_axes(ax):
         axis.set_major_formatter(ticker.FuncFormatter(lambda v, _: f"{v:g}"))
         axis.set_minor_formatter(ticker.NullFormatter())
     ax.grid(True, which="both", alpha=0.3)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8, frameon=False)
-    else:
+    if not ax.get_lines():
         ax.text(0.5, 0.5, "no successful runs", transform=ax.transAxes, ha="center")
 
 
@@ -801,16 +832,16 @@ def plot_work_precision(path, plan, rows):
             if not points:
                 continue
             ax.plot([r["wall_seconds"] for r in points], [size(r, metric) for r in points],
-                    linestyle="-", markersize=6, alpha=0.9,
-                    markeredgecolor="black", markeredgewidth=0.4, label=series_label(key),
+                    markersize=6, alpha=0.9, markeredgecolor="black", markeredgewidth=0.4,
                     **styles[key])
         front = pareto_front(sweep_rows, metric)
+        extra = []
         if front:
             walls = [r["wall_seconds"] for r in front]
             errors = [size(r, metric) for r in front]
-            ax.plot(walls + [max(r["wall_seconds"] for r in usable(sweep_rows, metric))],
-                    errors + [errors[-1]], drawstyle="steps-post", color="black",
-                    linewidth=1.6, linestyle="--", label="Pareto front", zorder=0)
+            extra = ax.plot(walls + [max(r["wall_seconds"] for r in usable(sweep_rows, metric))],
+                            errors + [errors[-1]], drawstyle="steps-post", color="black",
+                            linewidth=1.6, linestyle="--", label="Pareto front", zorder=0)
             ax.scatter(walls, errors, s=120, facecolors="none", edgecolors="black",
                        linewidths=1.2, zorder=3)
         ax.set_xscale("log")
@@ -820,8 +851,9 @@ def plot_work_precision(path, plan, rows):
         ax.set_title(f"Work-precision: {sweep_title(sweep_rows, sweep)} (points along a line: "
                      "increasing resolution; circled: Pareto-optimal)")
         finish_axes(ax)
+        add_legends(ax, list(series), styles, extra=extra)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")  # the legends sit outside the axes
     plt.close(fig)
 
 
@@ -832,15 +864,17 @@ def plot_convergence(path, plan, rows):
         metric = sweep["metric"]
         series = series_of(sweep_rows)
         styles = series_styles(list(series))
+        orders = {}
         for key, members in series.items():
             points = sorted(usable(members, metric), key=lambda r: r["particles"] or 0)
             if not points:
                 continue
             order = convergence_order(members, metric)
-            label = series_label(key) + (f": p = {order:.2f}" if order is not None else "")
+            if order is not None:
+                orders.setdefault(key[:2], []).append(order)
             ax.plot([r["particles"] for r in points], [size(r, metric) for r in points],
-                    linestyle="-", markersize=6, alpha=0.9,
-                    markeredgecolor="black", markeredgewidth=0.4, label=label, **styles[key])
+                    markersize=6, alpha=0.9, markeredgecolor="black", markeredgewidth=0.4,
+                    **styles[key])
         ax.set_xscale("log")
         ax.set_yscale("log")
         ok = usable(sweep_rows, metric)
@@ -849,15 +883,18 @@ def plot_convergence(path, plan, rows):
             n0 = min(r["particles"] for r in ok)
             e0 = statistics.median(size(r, metric) for r in ok if r["particles"] == n0)
             n = np.array([n0, max(r["particles"] for r in ok)], dtype=float)
-            ax.plot(n, e0 * 1.25 * n0 / n, color="grey", linestyle=":", linewidth=1.2,
-                    label="guide: error ∝ N^-1")
+            guide = ax.plot(n, e0 * 1.25 * n0 / n, color="grey", linestyle=":", linewidth=1.2,
+                            label="guide: error ∝ N^-1")
         ax.set_xlabel("particles N")
         ax.set_ylabel(f"{metric} at the end time")
         ax.set_title(f"Convergence: {sweep_title(sweep_rows, sweep)}; legend: fitted p in "
-                     f"{metric} ∝ N^-p")
+                     f"{metric} ∝ N^-p over the integrators")
         finish_axes(ax)
+        notes = {k: f"p = {min(v):.2f}" + (f"–{max(v):.2f}" if max(v) - min(v) >= 0.005 else "")
+                 for k, v in orders.items()}
+        add_legends(ax, list(series), styles, notes, extra=guide if ok else [])
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, bbox_inches="tight")  # the legends sit outside the axes
     plt.close(fig)
 
 

@@ -1,14 +1,21 @@
 #!/usr/bin/env python3
-"""Plot an SPH snapshot against the exact solution (run through tools/plot).
+"""Plot a run against the exact solution, as maps and over time (run through tools/plot).
 
     tools/plot OUTPUT_DIR [--snapshot FILE] [--sph PATH_TO_SPH_BINARY] [--out PNG]
+                          [--field density] [--pixels 256] [--movie]
 
-OUTPUT_DIR is a folder written by `sph run SCENE --out DIR`. The exact solution
-comes from the C++ code: `sph compare SNAPSHOT --format json` for the errors
-(exit status 3: the problem has no exact solution, so only the particles are
-drawn) and `sph compare SNAPSHOT --profile CSV` for the exact profile.
-Profiles against "x" are drawn over the profile's x range; profiles against
-"r" against the distance from the box centre.
+OUTPUT_DIR is a folder written by `sph run SCENE --out DIR`. It writes there:
+- <snapshot>.png: the particles against the exact profile. The exact solution
+  comes from the C++ code: `sph compare SNAPSHOT --format json` for the errors
+  (exit status 3: the problem has no exact solution, so only the particles are
+  drawn) and `sph compare SNAPSHOT --profile CSV` for the exact profile.
+  Profiles against "x" are drawn over the profile's x range; profiles against
+  "r" against the distance from the box centre;
+- <snapshot>_map.png (2D and 3D runs): the field interpolated by `sph map` with
+  the run's kernel, the whole box in 2D, the mid-plane z slice in 3D;
+- conservation.png: energy and momentum error against time (statistics.csv);
+- with --movie: frames/frame_NNNN.png for every snapshot (maps in 2D and 3D,
+  with one colour scale; profiles in 1D), and movie.mp4 when ffmpeg is there.
 """
 
 import argparse
@@ -16,6 +23,7 @@ import json
 import math
 import os
 import re
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -26,6 +34,9 @@ matplotlib.use("Agg")
 import h5py  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+import sph_maps  # noqa: E402
+from sph_paths import default_sph  # noqa: E402
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -142,31 +153,17 @@ def particle_values(snap, name, coordinate, centre):
     return snap.get(name)
 
 
-def main():
-    parser = argparse.ArgumentParser(
-        prog="tools/plot", description="Plot an SPH snapshot against the exact solution.")
-    parser.add_argument("output_dir", metavar="OUTPUT_DIR",
-                        help="run folder written by 'sph run SCENE --out DIR' (or a snapshot file)")
-    parser.add_argument("--snapshot", metavar="FILE",
-                        help="snapshot to plot (default: the highest snapshot_NNNN.h5)")
-    parser.add_argument("--sph", metavar="PATH", default=os.path.join(REPO, "build", "bin", "sph"),
-                        help="sph binary (default: %(default)s)")
-    parser.add_argument("--out", metavar="PNG",
-                        help="image to write (default: OUTPUT_DIR/<snapshot stem>.png)")
-    args = parser.parse_args()
+def all_snapshots(output_dir):
+    found = sorted((int(m.group(1)), name) for name in os.listdir(output_dir)
+                   for m in [re.fullmatch(r"snapshot_(\d+)\.h5", name)] if m)
+    return [os.path.join(output_dir, name) for _, name in found]
 
-    output_dir = args.output_dir
-    snapshot = args.snapshot
-    if os.path.isfile(output_dir) and not snapshot:
-        snapshot, output_dir = output_dir, os.path.dirname(output_dir) or "."
-    if not os.path.isdir(output_dir):
-        fail(f"{output_dir} is not a directory")
-    snapshot = find_snapshot(output_dir, snapshot)
+
+def plot_profile(snapshot, out, sph):
+    """The particles of one snapshot against the exact profile."""
     stem = os.path.splitext(os.path.basename(snapshot))[0]
-    out = args.out or os.path.join(output_dir, stem + ".png")
-
     snap = read_snapshot(snapshot)
-    info, profile = run_compare(args.sph, snapshot)
+    info, profile = run_compare(sph, snapshot)
     d = snap["dimension"]
     centre = snap["box_lower"][:d] + 0.5 * snap["box_size"][:d]
     n = len(snap["density"])
@@ -230,7 +227,90 @@ def main():
     fig.tight_layout()
     fig.savefig(out, dpi=120)
     plt.close(fig)
-    print(out)
+    return out
+
+
+def plot_maps(output_dir, snapshot, sph, field, pixels):
+    stem = os.path.splitext(os.path.basename(snapshot))[0]
+    meta, values = sph_maps.read_map(sph, snapshot, field, pixels)
+    snap = read_snapshot(snapshot)
+    return sph_maps.save_map(os.path.join(output_dir, f"{stem}_map.png"), meta, values,
+                             snap["scene"] or stem, len(snap["density"]))
+
+
+def make_movie(output_dir, sph, field, pixels):
+    """A frame per snapshot in OUTPUT_DIR/frames, and movie.mp4 with ffmpeg."""
+    snapshots = all_snapshots(output_dir)
+    frames = os.path.join(output_dir, "frames")
+    os.makedirs(frames, exist_ok=True)
+    for name in os.listdir(frames):
+        if re.fullmatch(r"frame_\d+\.png", name):
+            os.remove(os.path.join(frames, name))
+    dimension = read_snapshot(snapshots[0])["dimension"]
+    if dimension >= 2:
+        maps = [sph_maps.read_map(sph, path, field, pixels) for path in snapshots]
+        # One colour scale for the whole movie, so that colours mean the same in every frame.
+        vmin = min(float(v.min()) for _, v in maps)
+        vmax = max(float(v.max()) for _, v in maps)
+        for k, (path, (meta, values)) in enumerate(zip(snapshots, maps)):
+            snap = read_snapshot(path)
+            sph_maps.save_map(os.path.join(frames, f"frame_{k:04d}.png"), meta, values,
+                              snap["scene"], len(snap["density"]), vmin, vmax)
+    else:
+        for k, path in enumerate(snapshots):
+            plot_profile(path, os.path.join(frames, f"frame_{k:04d}.png"), sph)
+    movie = sph_maps.encode_movie(os.path.join(frames, "frame_%04d.png"),
+                                  os.path.join(output_dir, "movie.mp4"))
+    print(f"{frames}/ ({len(snapshots)} frames)")
+    if movie:
+        print(movie)
+    else:
+        print("tools/plot: no ffmpeg, so no movie.mp4 (the frames are there); "
+              "install it with: sudo apt-get install -y ffmpeg", file=sys.stderr)
+
+
+def main():
+    parser = argparse.ArgumentParser(
+        prog="tools/plot",
+        description="Plot a run: profiles against the exact solution, maps, conservation, movie.")
+    parser.add_argument("output_dir", metavar="OUTPUT_DIR",
+                        help="run folder written by 'sph run SCENE --out DIR' (or a snapshot file)")
+    parser.add_argument("--snapshot", metavar="FILE",
+                        help="snapshot to plot (default: the highest snapshot_NNNN.h5)")
+    parser.add_argument("--sph", metavar="PATH", default=default_sph(),
+                        help="sph binary (default: %(default)s)")
+    parser.add_argument("--out", metavar="PNG",
+                        help="profile image to write (default: OUTPUT_DIR/<snapshot stem>.png)")
+    parser.add_argument("--field", default="density", choices=sorted(sph_maps.FIELD_LABELS),
+                        help="field of the 2D map or 3D slice (default: %(default)s)")
+    parser.add_argument("--pixels", type=int, default=256,
+                        help="pixels along the longer side of a map (default: %(default)s)")
+    parser.add_argument("--movie", action="store_true",
+                        help="also a frame per snapshot in OUTPUT_DIR/frames and movie.mp4")
+    args = parser.parse_args()
+    if args.pixels < 1:
+        fail(f"--pixels must be at least 1, not {args.pixels}")
+
+    output_dir = args.output_dir
+    snapshot = args.snapshot
+    if os.path.isfile(output_dir) and not snapshot:
+        snapshot, output_dir = output_dir, os.path.dirname(output_dir) or "."
+    if not os.path.isdir(output_dir):
+        fail(f"{output_dir} is not a directory")
+    snapshot = find_snapshot(output_dir, snapshot)
+    stem = os.path.splitext(os.path.basename(snapshot))[0]
+    print(plot_profile(snapshot, args.out or os.path.join(output_dir, stem + ".png"), args.sph))
+    try:
+        if read_snapshot(snapshot)["dimension"] >= 2:
+            print(plot_maps(output_dir, snapshot, args.sph, args.field, args.pixels))
+        stats = os.path.join(output_dir, "statistics.csv")
+        if os.path.isfile(stats) and sph_maps.read_statistics(stats).size >= 2:
+            print(sph_maps.plot_conservation(stats, os.path.join(output_dir, "conservation.png"),
+                                             read_snapshot(snapshot)["scene"]))
+        if args.movie:
+            make_movie(output_dir, args.sph, args.field, args.pixels)
+    except sph_maps.MapError as e:
+        fail(str(e))
 
 
 if __name__ == "__main__":
