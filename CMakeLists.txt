@@ -79,3 +79,16 @@ if(benchmark_FOUND AND SPH_BENCH_SOURCES AND NOT SPH_SANITIZE)
   add_executable(sph-bench ${SPH_BENCH_SOURCES})
   target_link_libraries(sph-bench PRIVATE sphlib benchmark::benchmark)
 endif()
+
+# cmake --install build --prefix PREFIX: the program, its scenes and the
+# tools. The paths are fixed relative to the binary (PREFIX/bin/sph finds
+# PREFIX/share/sph/problems, see scene.cpp; the tools find PREFIX/bin/sph).
+install(TARGETS sph RUNTIME DESTINATION bin)
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/problems/ DESTINATION share/sph/problems
+        FILES_MATCHING PATTERN "*.toml")
+install(DIRECTORY ${CMAKE_SOURCE_DIR}/docs/examples/ DESTINATION share/sph/examples
+        FILES_MATCHING PATTERN "*.toml")
+install(PROGRAMS tools/plot tools/accuracy_cost tools/sph_ascii.py DESTINATION share/sph/tools)
+install(FILES tools/plot_run.py tools/sph_maps.py tools/sph_paths.py tools/sph_yt.py
+              tools/accuracy_cost.py DESTINATION share/sph/tools)
+install(FILES README.md LICENSE CITATION.cff DESTINATION share/doc/sph)

@@ -175,9 +175,27 @@ Schema scene_schema(const toml::table& document, const std::string& source) {
   return schema;
 }
 
+namespace {
+
+// Where scenes are looked for, in order: the working folder's problems/, the
+// installed share/sph/problems beside the running binary (so that an
+// installed sph works after the source tree is gone), the source tree's.
+std::vector<std::filesystem::path> scene_directories() {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> dirs{fs::path("problems")};
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) dirs.push_back(exe.parent_path().parent_path() / "share" / "sph" / "problems");
+  dirs.push_back(fs::path(SPH_SOURCE_DIR) / "problems");
+  return dirs;
+}
+
+}  // namespace
+
 std::filesystem::path problems_directory() {
   namespace fs = std::filesystem;
-  if (fs::is_directory("problems")) return fs::absolute("problems");
+  for (const fs::path& dir : scene_directories())
+    if (fs::is_directory(dir)) return fs::absolute(dir);
   return fs::path(SPH_SOURCE_DIR) / "problems";
 }
 
@@ -185,7 +203,7 @@ std::filesystem::path find_scene_file(const std::string& name_or_path) {
   namespace fs = std::filesystem;
   const fs::path given(name_or_path);
   if (fs::is_regular_file(given)) return given;
-  for (const fs::path& dir : {fs::path("problems"), fs::path(SPH_SOURCE_DIR) / "problems"}) {
+  for (const fs::path& dir : scene_directories()) {
     const fs::path candidate = dir / (name_or_path + ".toml");
     if (fs::is_regular_file(candidate)) return candidate;
   }
