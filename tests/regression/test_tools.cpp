@@ -41,8 +41,9 @@ struct Folder : sph::testing_support::TempFolder {
 
 TEST(ToolsRun, NamesTheFolderAfterTheSceneAndRefusesToReplaceIt) {
   Folder root("run");
-  const std::string run = "SPH_OUTPUT_ROOT=" + shell_quote(root.path().string()) + " " +
-                          shell_quote((kTools / "run").string()) +
+  // SPH_SKIP_BUILD: a build here would relink sph under the tests running beside this one.
+  const std::string run = "SPH_SKIP_BUILD=1 SPH_OUTPUT_ROOT=" + shell_quote(root.path().string()) +
+                          " " + shell_quote((kTools / "run").string()) +
                           " sod --set problem.resolution=80 --set time.end=0.01";
   const auto first = run_command(run);
   ASSERT_EQ(first.status, 0) << first.output;
