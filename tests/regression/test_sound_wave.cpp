@@ -20,7 +20,7 @@ TEST(SoundWaveScene, MatchesTheExactWaveAfterOnePeriod) {
   const RunResult r = run_in(scene, out.path());
   const double amplitude = scene.config.real("problem.amplitude");
   EXPECT_DOUBLE_EQ(r.end_time, 1.0);
-  // Measured 8.8e-7 and 1.4% at resolution 64 with the quintic spline.
+  // Measured 9.8e-7 and 1.6% at resolution 64 with the quintic spline (eta 1.05).
   EXPECT_LT(metric(r, "L1_density"), 0.03 * amplitude);
   EXPECT_LT(metric(r, "L1_velocity_relative"), 0.03);
   EXPECT_LT(r.energy_error, 1e-10);
