@@ -110,6 +110,9 @@ TEST(KillNine, RestartsInPlaceLoseNoRowAndNoSnapshot) {
   for (int trial = 0; trial < 12 && kills < 4; ++trial) {
     auto args = sod(out);
     const auto present = fs::exists(out) ? snapshot_numbers(out) : std::vector<int>{};
+    // A kill after the final snapshot leaves nothing to continue (a restart
+    // from time.end is refused); the checks after the loop still apply.
+    if (!present.empty() && present.back() == all_snapshots.back()) break;
     if (!present.empty())
       args.insert(args.end(), {"--restart", (out / name_of(present.back())).string()});
     const pid_t child = sph::testing_support::start_process(args, scratch.path());
