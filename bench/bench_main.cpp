@@ -31,6 +31,7 @@
 #include "sph/hydro.hpp"
 #include "sph/kernel.hpp"
 #include "sph/neighbours.hpp"
+#include "../tests/support/reference_neighbours.hpp"
 #include "sph/particles.hpp"
 #include "sph/problems.hpp"
 #include "sph/right_hand_side.hpp"
@@ -181,24 +182,20 @@ void BM_Forces(benchmark::State& state) {
     p.internal_energy[i] = 1.0 + noise(random);
   }
   EffectSettings effects;
-  effects.viscosity = E != ForceEffects::none;
-  effects.conductivity = E == ForceEffects::viscosity_conductivity;
+  if (E != ForceEffects::none) effects.viscosity = ViscositySettings{};
+  if (E == ForceEffects::viscosity_conductivity) effects.conductivity = ConductivitySettings{};
   RightHandSide<3> rhs(l.domain, l.kernel, DensitySettings{}, EquationOfState{}, effects);
   rhs.evaluate(p);  // density, EOS, neighbours, forces: fills every field
-  PairEffectInputs inputs;
-  ScalarArray alpha;
-  if (effects.viscosity) {
-    allocate_effect_fields(p, effects);
-    effective_viscosity(p, effects.viscosity_settings, alpha);
-    inputs.alpha = &alpha;
-    inputs.beta = effects.viscosity_settings.beta;
-  }
-  inputs.alpha_u_constant = effects.conductivity_settings.alpha_u;  // constant α_u: no array
+  // The pair terms as the right-hand side prepares them each pass (constant
+  // alpha and alpha_u: no switch arrays).
+  EffectSet<3> set(effects);
+  const PairTermSet<3> terms = set.pair_terms(p);
+  const double beta = effects.viscosity ? effects.viscosity->beta : 2.0;
   const NeighbourList& neighbours = rhs.neighbours();
   double total_ns = 0.0;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
-    compute_forces(p, l.domain, l.kernel, neighbours, effects, inputs);
+    compute_forces(p, l.domain, l.kernel, neighbours, beta, terms);
     total_ns += elapsed_ns(start);
     benchmark::DoNotOptimize(p.acceleration.data());
   }

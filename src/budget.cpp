@@ -7,6 +7,7 @@
 #include <string>
 
 #include "sph/problems.hpp"
+#include "sph/registry.hpp"
 #include "sph/scene.hpp"
 
 namespace sph {
@@ -15,12 +16,10 @@ namespace {
 
 // Measured peak resident memory per particle (GNU time, %M, which includes
 // the in-memory snapshot image) of leapfrog runs: 1D Sod at 1.1e5 and 1.1e6 particles gave 0.55 KB
-// per particle, 3D Sedov at 32^3 and 64^3 1.21 KB; ARKODE keeps several more copies of the state.
-// The base covers the program and its libraries (60 MB at 32^3).
-double bytes_per_particle(int dimension, bool arkode) {
-  const double leapfrog = 220.0 + 330.0 * dimension;
-  return arkode ? 1.5 * leapfrog : leapfrog;
-}
+// per particle, 3D Sedov at 32^3 and 64^3 1.21 KB; an integrator that keeps more copies of
+// the state says how much more (IntegratorEntry::memory_factor). The base covers the program
+// and its libraries (60 MB at 32^3).
+double leapfrog_bytes_per_particle(int dimension) { return 220.0 + 330.0 * dimension; }
 constexpr double kBaseBytes = 64e6;
 
 // A snapshot stores 3 vectors (N x 3) and 10 scalars per particle, and about
@@ -61,7 +60,8 @@ Budget estimate_budget(const Scene& scene, double snapshots) {
   Budget b;
   b.particles = find_generator(scene.generator).particle_estimate(scene);
   b.memory_bytes =
-      kBaseBytes + b.particles * bytes_per_particle(scene.dimension, scene.integrator == "arkode");
+      kBaseBytes + b.particles * leapfrog_bytes_per_particle(scene.dimension) *
+                       (scene.integrator ? scene.integrator->memory_factor : 1.0);
   b.snapshots = snapshots;
   b.output_bytes = snapshots * snapshot_bytes(b.particles);
   return b;

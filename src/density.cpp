@@ -150,7 +150,6 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
   // more cells (CellList::for_each_candidate with a radius), so none is missed
   // and the list needs no rebuild when h grows.
   cells.build(p.position, domain, kCellFraction * kGatherMargin * support * p.smoothing_length.minCoeff());
-  stats.cell_rebuilds = 1;
 
   // Each thread keeps the gather lists (r < H h_i at the final h) of the
   // particles it solved; they are assembled in particle order afterwards, so

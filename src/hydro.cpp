@@ -4,35 +4,21 @@
 #include <omp.h>
 
 #include <cmath>
+#include <tuple>
+#include <variant>
 
 namespace sph {
 
 namespace {
 
-// One neighbour loop with the enabled pair effects compiled in.
-//  - artificial viscosity: Monaghan (1997) signal-velocity form,
-//      Π_ij = -α_ij v_sig w_ij / ρ̄_ij  for w_ij = v_ij·r̂_ij < 0,
-//      v_sig = ½ (c_i + c_j - β w_ij),  α_ij = ½ (α_i + α_j),
-//    with the kernel gradient averaged over h_i and h_j; heating ½ Π v_ij·∇W̄.
-//  - artificial conductivity: Price (2008, J. Comput. Phys. 227, 10040) eq. 28,
-//      du_i += Σ_j m_j α_u,ij v_sig^u (u_i - u_j) / ρ̄_ij  r̂_ij·∇W̄_ij,  α_u,ij = ½(α_u,i + α_u,j),
-//      v_sig^u = sqrt(|P_i - P_j| / ρ̄_ij).
-// Conductivity: none, one α_u for all pairs, or α_u,i per particle (the
-// switch) — a per-particle array costs a scattered load per pair, so a
-// constant α_u does not pay for it.
-enum class Conduction { none, constant, per_particle };
-
-template <int D, bool Viscosity, Conduction Conductivity>
+// One neighbour loop with the pressure term and the given pair terms (one
+// per effect, in the effect list's order; NoPairTerm for an effect that is
+// off) compiled in.
+template <int D, class... Terms>
 void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
-                const NeighbourList& list, const PairEffectInputs& inputs) {
+                const NeighbourList& list, double signal_beta, const Terms&... terms) {
   const Eigen::Index n = p.size();
-  const double beta = inputs.beta;
-  // Time-step signal speed: at least the viscosity's own (β/2 per unit of
-  // approach speed), and never less than Phantom's c + 2|w|.
-  const double approach_factor = std::max(2.0, 0.5 * beta);
-  const ScalarArray* alpha = inputs.alpha;
-  const ScalarArray* alpha_u = inputs.alpha_u;
-  const double alpha_u_constant = inputs.alpha_u_constant;
+  const double approach_factor = std::max(2.0, 0.5 * signal_beta);
   // Per-particle factors computed once, not once per pair: 1/h and
   // P/(Ω ρ²) (the pair loop then has a single division, 1/r).
   const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
@@ -40,8 +26,8 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   // the rest of the pair term).
   ScalarArray g(n);
   for (Eigen::Index i = 0; i < n; ++i) g[i] = kernel.normalisation() * std::pow(h_inv[i], D + 1);
-  const ScalarArray A = p.pressure.cwiseQuotient(
-      p.omega.cwiseProduct(p.density).cwiseProduct(p.density));
+  const ScalarArray A =
+      p.pressure.cwiseQuotient(p.omega.cwiseProduct(p.density).cwiseProduct(p.density));
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < n; ++i) {
     const Vec<D> xi = p.position.col(i);
@@ -53,9 +39,8 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
     const double ci = p.sound_speed[i];
     const double ui = p.internal_energy[i];
     const double Pi = p.pressure[i];
-    double alphai = 0.0, alpha_ui = 0.0;
-    if constexpr (Viscosity) alphai = (*alpha)[i];
-    if constexpr (Conductivity == Conduction::per_particle) alpha_ui = (*alpha_u)[i];
+    std::tuple<Terms...> local(terms...);
+    std::apply([&](auto&... term) { (term.begin(i), ...); }, local);
     Vec<D> acc = Vec<D>::Zero();
     double du = 0.0;
     double vsig_max = ci;
@@ -64,40 +49,22 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       const Vec<D> dx = domain.separation(xi, p.position.col(j));
       const double r = dx.norm();
       const double r_inv = r > 0.0 ? 1.0 / r : 0.0;
-      const double hj_inv = h_inv[j];
       // (dW/dr)/r at h_i and at h_j: ∇_i W = F dx.
       const double Fi = gi * kernel.dw_dq(r * hi_inv) * r_inv;
-      const double Fj = g[j] * kernel.dw_dq(r * hj_inv) * r_inv;
-      const double rhoj = p.density[j];
-      const double Aj = A[j];
+      const double Fj = g[j] * kernel.dw_dq(r * h_inv[j]) * r_inv;
       const double mj = p.mass[j];
       const Vec<D> vij = vi - p.velocity.col(j);
       const double vdotr = vij.dot(dx);
       const double cj = p.sound_speed[j];
       // Pressure pair term and the matching energy term.
-      acc -= (mj * (Ai * Fi + Aj * Fj)) * dx;
+      acc -= (mj * (Ai * Fi + A[j] * Fj)) * dx;
       du += mj * Ai * Fi * vdotr;
       const double w = vdotr * r_inv;
       const double approach = w < 0.0 ? -w : 0.0;
       vsig_max = std::max(vsig_max, 0.5 * (ci + cj) + approach_factor * approach);
-      if constexpr (Viscosity || Conductivity != Conduction::none) {
-        const double F_mean = 0.5 * (Fi + Fj);
-        const double rho_mean = 0.5 * (rhoi + rhoj);
-        if constexpr (Viscosity) {
-          const double alpha_ij = 0.5 * (alphai + (*alpha)[j]);
-          const double vsig = 0.5 * (ci + cj + beta * approach);
-          const double Pi_ij = alpha_ij * vsig * approach / rho_mean;  // = -α v_sig w / ρ̄
-          acc -= (mj * Pi_ij * F_mean) * dx;
-          du += 0.5 * mj * Pi_ij * F_mean * vdotr;
-        }
-        if constexpr (Conductivity != Conduction::none) {
-          const double vsig_u = std::sqrt(std::abs(Pi - p.pressure[j]) / rho_mean);
-          double alpha_uij = alpha_u_constant;
-          if constexpr (Conductivity == Conduction::per_particle)
-            alpha_uij = 0.5 * (alpha_ui + (*alpha_u)[j]);
-          du += mj * alpha_uij * vsig_u * (ui - p.internal_energy[j]) / rho_mean * F_mean * r;
-        }
-      }
+      const Pair<D> pair{j,  dx, r,  Fi, Fj, mj, rhoi, p.density[j], ci, cj,
+                         ui, p.internal_energy[j], Pi, p.pressure[j], vdotr, approach};
+      std::apply([&](const auto&... term) { (term.add(pair, acc, du), ...); }, local);
     }
     p.acceleration.col(i) = acc;
     p.du_dt[i] = du;
@@ -109,20 +76,19 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
 
 template <int D>
 void compute_forces(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
-                    const NeighbourList& list, const EffectSettings& effects,
-                    const PairEffectInputs& inputs) {
-  // One instantiation per combination, chosen here once per pass.
-  const bool v = effects.viscosity;
-  if (!effects.conductivity) {
-    if (v) force_loop<D, true, Conduction::none>(p, domain, kernel, list, inputs);
-    else force_loop<D, false, Conduction::none>(p, domain, kernel, list, inputs);
-  } else if (!inputs.alpha_u) {
-    if (v) force_loop<D, true, Conduction::constant>(p, domain, kernel, list, inputs);
-    else force_loop<D, false, Conduction::constant>(p, domain, kernel, list, inputs);
-  } else {
-    if (v) force_loop<D, true, Conduction::per_particle>(p, domain, kernel, list, inputs);
-    else force_loop<D, false, Conduction::per_particle>(p, domain, kernel, list, inputs);
-  }
+                    const NeighbourList& list, double signal_beta,
+                    const PairTermSet<D>& pair_terms) {
+  // One instantiation per combination of the effects' pair terms, chosen
+  // here once per pass.
+  std::apply(
+      [&](const auto&... variants) {
+        std::visit(
+            [&](const auto&... terms) {
+              force_loop<D>(p, domain, kernel, list, signal_beta, terms...);
+            },
+            variants...);
+      },
+      pair_terms);
 }
 
 template <int D>
@@ -200,8 +166,7 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
 
 #define SPH_INSTANTIATE(D)                                                                     \
   template void compute_forces<D>(Particles<D>&, const Domain<D>&, const Kernel&,              \
-                                  const NeighbourList&, const EffectSettings&,                 \
-                                  const PairEffectInputs&);                                    \
+                                  const NeighbourList&, double, const PairTermSet<D>&);        \
   template void compute_velocity_gradients<D>(Particles<D>&, const Domain<D>&, const Kernel&, \
                                               const NeighbourList&, const GradientRequest&);
 SPH_INSTANTIATE(1)

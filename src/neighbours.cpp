@@ -54,49 +54,6 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
     for (int k = 0; k < D; ++k) sorted_position_[D * s + k] = positions(k, sorted_[s]);
 }
 
-template <int D>
-void build_symmetric_neighbours(const CellList<D>& cells, const VecArray<D>& positions,
-                                const ScalarArray& smoothing_length, double support,
-                                const Domain<D>& domain, NeighbourList& list) {
-  const Eigen::Index n = positions.cols();
-  list.offset.assign(n + 1, 0);
-  list.index.clear();
-  if (n == 0) return;
-  if (support * smoothing_length.maxCoeff() > cells.radius_limit())
-    throw std::invalid_argument(
-        "a kernel support H h exceeds half the periodic box: minimum-image neighbours are not "
-        "unique");
-  // 1. Gather lists, r < H h_i, each sorted by index (count, then fill: the
-  //    same result for any thread count).
-  std::vector<std::int64_t> gather_offset(n + 1, 0);
-  std::vector<std::int32_t> counts(n, 0);
-  auto for_each_gathered = [&](Eigen::Index i, auto&& take) {
-    const Vec<D> xi = positions.col(i);
-    const double radius = support * smoothing_length[i];
-    cells.for_each_candidate(xi, radius, [&](std::int32_t j) {
-      if (j != i && domain.separation(xi, positions.col(j)).squaredNorm() < radius * radius)
-        take(j);
-    });
-  };
-#pragma omp parallel for schedule(dynamic, 64)
-  for (Eigen::Index i = 0; i < n; ++i) {
-    std::int32_t c = 0;
-    for_each_gathered(i, [&](std::int32_t) { ++c; });
-    counts[i] = c;
-  }
-  for (Eigen::Index i = 0; i < n; ++i) gather_offset[i + 1] = gather_offset[i] + counts[i];
-  std::vector<std::int32_t> gathered(gather_offset[n]);
-#pragma omp parallel for schedule(dynamic, 64)
-  for (Eigen::Index i = 0; i < n; ++i) {
-    std::int64_t at = gather_offset[i];
-    for_each_gathered(i, [&](std::int32_t j) { gathered[at++] = j; });
-    std::sort(gathered.begin() + gather_offset[i], gathered.begin() + gather_offset[i + 1]);
-  }
-  NeighbourList gathered_list;
-  gathered_list.offset = std::move(gather_offset);
-  gathered_list.index = std::move(gathered);
-  symmetric_from_gathered(gathered_list, list);
-}
 
 void symmetric_from_gathered(const NeighbourList& g, NeighbourList& list) {
   const auto n = static_cast<Eigen::Index>(g.offset.size()) - 1;
@@ -148,32 +105,9 @@ void symmetric_from_gathered(const NeighbourList& g, NeighbourList& list) {
   }
 }
 
-template <int D>
-NeighbourList brute_force_neighbours(const VecArray<D>& positions,
-                                     const ScalarArray& smoothing_length, double support,
-                                     const Domain<D>& domain, bool symmetric) {
-  NeighbourList list;
-  const Eigen::Index n = positions.cols();
-  for (Eigen::Index i = 0; i < n; ++i) {
-    for (Eigen::Index j = 0; j < n; ++j) {
-      if (i == j) continue;
-      const double h = symmetric ? std::max(smoothing_length[i], smoothing_length[j])
-                                 : smoothing_length[i];
-      const double r2 = domain.separation(positions.col(i), positions.col(j)).squaredNorm();
-      if (r2 < support * support * h * h) list.index.push_back(static_cast<std::int32_t>(j));
-    }
-    list.offset.push_back(static_cast<std::int64_t>(list.index.size()));
-  }
-  return list;
-}
 
 #define SPH_INSTANTIATE(D)                                                                        \
-  template class CellList<D>;                                                                     \
-  template void build_symmetric_neighbours<D>(const CellList<D>&, const VecArray<D>&,             \
-                                              const ScalarArray&, double, const Domain<D>&,       \
-                                              NeighbourList&);                                    \
-  template NeighbourList brute_force_neighbours<D>(const VecArray<D>&, const ScalarArray&, double, \
-                                                   const Domain<D>&, bool);
+  template class CellList<D>;
 SPH_INSTANTIATE(1)
 SPH_INSTANTIATE(2)
 SPH_INSTANTIATE(3)

@@ -9,59 +9,35 @@ namespace sph {
 
 template <int D>
 RightHandSide<D>::RightHandSide(Domain<D> domain, Kernel kernel, DensitySettings density,
-                                EquationOfState eos, EffectSettings effects)
+                                EquationOfState eos, const EffectSettings& effects)
     : domain_(std::move(domain)),
       kernel_(std::move(kernel)),
       density_settings_(density),
       eos_(eos),
-      effects_(std::move(effects)) {}
+      effects_(effects) {
+  effects_.for_each([&](const auto& effect) { effect.request(gradients_); });
+  if (effects.viscosity) signal_beta_ = effects.viscosity->beta;
+}
 
 template <int D>
 void RightHandSide<D>::evaluate(Particles<D>& p) {
+  for (Eigen::Index i = 0; i < p.size(); ++i) domain_.wrap(p.position.col(i));
   density_stats_ = compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_);
   density_iterations_ += density_stats_.iterations;
   density_kernel_evaluations_ += density_stats_.kernel_evaluations;
   eos_.apply(p);
   symmetric_from_gathered(gathered_, neighbours_);
-  PairEffectInputs inputs;
-  allocate_effect_fields(p, effects_);
-  const ViscositySettings& vs = effects_.viscosity_settings;
-  GradientRequest request;
-  request.cullen_dehnen_limiter = effects_.viscosity && vs.cullen_dehnen();
-  request.energy_laplacian = effects_.conductivity && effects_.conductivity_settings.switched();
-  if ((effects_.viscosity && vs.needs_velocity_gradients()) || request.energy_laplacian)
-    compute_velocity_gradients(p, domain_, kernel_, neighbours_, request);
-  if (effects_.viscosity) {
-    effective_viscosity(p, vs, alpha_effective_);
-    inputs.alpha = &alpha_effective_;
-    inputs.beta = vs.beta;
-  }
-  if (effects_.conductivity && effects_.conductivity_settings.switched()) {
-    effective_conductivity(p, effects_, alpha_u_effective_);
-    inputs.alpha_u = &alpha_u_effective_;
-  }
-  inputs.alpha_u_constant = effects_.conductivity_settings.alpha_u;
-  compute_forces(p, domain_, kernel_, neighbours_, effects_, inputs);
-  if (effects_.gravity) apply_external_gravity(p, effects_.gravity_acceleration);
+  effects_.for_each([&](const auto& effect) { effect.allocate(p); });
+  if (gradients_.any()) compute_velocity_gradients(p, domain_, kernel_, neighbours_, gradients_);
+  compute_forces(p, domain_, kernel_, neighbours_, signal_beta_, effects_.pair_terms(p));
+  effects_.for_each([&](const auto& effect) { effect.apply(p); });
   ++evaluations_;
   pair_interactions_ += neighbours_.total();
 }
 
 template <int D>
-double RightHandSide<D>::time_step(const Particles<D>& p, const TimeStepSettings& s) const {
-  double dt = std::numeric_limits<double>::infinity();
-  for (Eigen::Index i = 0; i < p.size(); ++i) {
-    const double h = p.smoothing_length[i];
-    if (p.signal_velocity[i] > 0.0) dt = std::min(dt, s.cfl * h / p.signal_velocity[i]);
-    const double a = p.acceleration.col(i).norm();
-    if (a > 0.0) dt = std::min(dt, s.force_factor * std::sqrt(h / a));
-  }
-  return dt;
-}
-
-template <int D>
-void RightHandSide<D>::end_of_step(Particles<D>& p, double dt) {
-  advance_effect_switches(p, effects_, dt);
+void RightHandSide<D>::advance_effects(Particles<D>& p, double dt) {
+  effects_.for_each([&](const auto& effect) { effect.advance(p, dt); });
 }
 
 template <int D>
@@ -92,8 +68,13 @@ void RightHandSide<D>::check_state(const Particles<D>& p, double time, std::int6
   }
 }
 
+namespace {
+
+// The gas's own totals. Kept out of line: inlined beside the effects' loop
+// below, the compiler's vectoriser paired the sums differently and changed
+// their last bits.
 template <int D>
-Totals compute_totals(const Particles<D>& p, const EffectSettings& effects) {
+[[gnu::noinline]] Totals gas_totals(const Particles<D>& p) {
   Totals t;
   for (Eigen::Index i = 0; i < p.size(); ++i) {
     const double m = p.mass[i];
@@ -102,15 +83,23 @@ Totals compute_totals(const Particles<D>& p, const EffectSettings& effects) {
     t.thermal += m * p.internal_energy[i];
     for (int k = 0; k < D; ++k) t.momentum[k] += m * p.velocity(k, i);
   }
-  if (effects.gravity) t.potential = gravity_potential_energy(p, effects.gravity_acceleration);
+  return t;
+}
+
+}  // namespace
+
+template <int D>
+Totals compute_totals(const Particles<D>& p, const EffectSet<D>& effects) {
+  Totals t = gas_totals(p);
+  effects.for_each([&](const auto& effect) { t.potential += effect.potential_energy(p); });
   return t;
 }
 
 template class RightHandSide<1>;
 template class RightHandSide<2>;
 template class RightHandSide<3>;
-template Totals compute_totals<1>(const Particles<1>&, const EffectSettings&);
-template Totals compute_totals<2>(const Particles<2>&, const EffectSettings&);
-template Totals compute_totals<3>(const Particles<3>&, const EffectSettings&);
+template Totals compute_totals<1>(const Particles<1>&, const EffectSet<1>&);
+template Totals compute_totals<2>(const Particles<2>&, const EffectSet<2>&);
+template Totals compute_totals<3>(const Particles<3>&, const EffectSet<3>&);
 
 }  // namespace sph

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "sph/provenance.hpp"
+#include "sph/registry.hpp"
 
 namespace sph {
 
@@ -54,10 +55,12 @@ std::string run_banner(const Scene& scene, std::size_t particles,
       << scene.source << "\n"
       << "  problem     " << scene.generator << ", " << scene.dimension << "D, N = " << particles
       << ", resolution " << scene.resolution << ", to t = " << scene.t_end << "\n"
-      << "  kernel      " << scene.kernel_name << ", eta " << scene.eta << "\n"
-      << "  integrator  " << scene.integrator;
-  if (scene.integrator == "arkode") out << " " << scene.method << ", rtol " << scene.rtol;
-  out << ", cfl " << scene.cfl << "\n"
+      << "  kernel      " << scene.kernel.name() << ", eta " << scene.eta << "\n"
+      << "  integrator  " << scene.integrator->name;
+  // The integrator's own keys, as the scene resolved them (ARKODE: method, rtol, ...).
+  for (const KeySpec& key : scene.integrator->keys())
+    out << ", " << key.path.substr(key.path.rfind('.') + 1) << " " << scene.config.to_text(key.path);
+  out << ", cfl " << scene.time_steps.cfl << "\n"
       << "  effects     " << (effects.empty() ? "none" : effects) << "\n"
       << "  threads     " << p.threads << " (OpenMP), host " << p.host << ", started "
       << p.start_time << "\n"

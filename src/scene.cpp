@@ -4,10 +4,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "sph/arkode.hpp"
 #include "sph/budget.hpp"
-#include "sph/kernel.hpp"
-#include "sph/problems.hpp"
+#include "sph/registry.hpp"
 
 namespace sph {
 
@@ -17,13 +15,6 @@ std::string join(const std::vector<std::string>& words) {
   std::string out;
   for (std::size_t i = 0; i < words.size(); ++i) out += (i ? ", " : "") + words[i];
   return out;
-}
-
-const std::vector<std::string> kIntegrators{"leapfrog", "arkode"};
-std::vector<std::string> arkode_method_names() {
-  std::vector<std::string> names;
-  for (const auto& m : arkode_methods()) names.push_back(m.name);
-  return names;
 }
 
 // The keys every scene shares. Each description is what `--dry-run` and the
@@ -46,7 +37,7 @@ Schema common_keys() {
       real_key("output.every", 0.0, "interval between snapshots; 0 writes only at time.end", 0.0),
       real_list_key("output.times", "[]", "explicit snapshot times (override output.every)"),
       integer_key("output.statistics_every", 1, "steps between rows of statistics.csv", 1),
-      string_key("kernel.name", "cubic_spline", "smoothing kernel", Kernel::names()),
+      string_key("kernel.name", "cubic_spline", "smoothing kernel", names_of(kernel_entries())),
       // Beyond eta = 5 a 3D cubic spline has thousands of neighbours.
       real_key("kernel.eta", 1.2,
                "h = eta (m/rho)^(1/D); when absent, the kernel's default for the dimension "
@@ -55,68 +46,21 @@ Schema common_keys() {
       real_key("density.tolerance", 1e-6, "relative convergence of the h iteration", 0.0, 0.1,
                true),
       integer_key("density.max_iterations", 50, "limit of the h iteration per particle", 1, 1000),
-      string_key("integrator.name", "leapfrog", "time integrator", kIntegrators),
+      string_key("integrator.name", "leapfrog", "time integrator", names_of(integrator_entries())),
       real_key("integrator.cfl", 0.3, "Courant number C_cour: dt <= C_cour h / v_sig", 0.0, 1.0,
                true),
       real_key("integrator.force_factor", 0.25, "C_force: dt <= C_force sqrt(h/|a|)", 0.0, 1.0,
                true),
       real_key("integrator.fixed_dt", 0.0, "a fixed step instead of the CFL step (arkode: no error control)",
                0.0),
-      string_key("integrator.method", "bogacki_shampine_3", "arkode only: explicit Butcher table",
-                 arkode_method_names()),
-      real_key("integrator.rtol", 1e-4, "arkode only: relative tolerance", 0.0, 1.0, true),
-      real_key("integrator.atol", 1e-8,
-               "arkode only: absolute tolerance, scaled per component (see README)", 0.0, 1.0,
-               true),
-      integer_key("integrator.max_steps", 100000, "arkode only: steps allowed per output interval",
-                  1),
-      string_key("eos.name", "ideal_gas", "equation of state", {"ideal_gas", "isothermal"}),
+      string_key("eos.name", "ideal_gas", "equation of state",
+                 names_of(equation_of_state_entries())),
       // Gases have 1 < gamma <= 3 (3: one degree of freedom); 10 leaves room.
       real_key("eos.gamma", 5.0 / 3.0, "adiabatic index of the ideal gas", 1.0, 10.0, true),
       positive_key("eos.sound_speed", 1.0, "isothermal sound speed"),
       string_list_key("effects.enabled", "[]", "effects to compute; nothing else is computed",
-                      known_effects()),
+                      names_of(effect_entries())),
   };
-}
-
-Schema effect_keys(const std::string& effect) {
-  if (effect == "artificial_viscosity")
-    return {
-        // Codes use alpha <= 1 and beta = 2 (FIELD-NOTES); the ceilings are
-        // ten times that, so a typo like 1e308 is refused, not run.
-        real_key("effects.artificial_viscosity.alpha", 1.0, "viscosity parameter alpha", 0.0,
-                 10.0),
-        real_key("effects.artificial_viscosity.beta", 2.0, "signal-velocity coefficient beta",
-                 0.0, 20.0),
-        bool_key("effects.artificial_viscosity.balsara", false, "Balsara (1995) shear limiter"),
-        string_key("effects.artificial_viscosity.switch", "none",
-                   "time-dependent alpha_i (Morris & Monaghan 1997; Cullen & Dehnen 2010)",
-                   viscosity_switch_names()),
-        real_key("effects.artificial_viscosity.alpha_min", 0.1, "switch: floor of alpha_i", 0.0,
-                 10.0),
-        real_key("effects.artificial_viscosity.alpha_max", 1.0, "switch: ceiling of alpha_i",
-                 0.0, 10.0),
-        real_key("effects.artificial_viscosity.decay", 0.1,
-                 "switch: decay constant l in tau = h / (l c), or h / (l v_sig) for "
-                 "cullen_dehnen",
-                 0.0, 10.0, true),
-    };
-  if (effect == "artificial_conductivity")
-    return {real_key("effects.artificial_conductivity.alpha_u", 1.0,
-                     "conductivity parameter alpha_u (Price 2008); the ceiling when switched", 0.0,
-                     10.0),
-            string_key("effects.artificial_conductivity.switch", "none",
-                       "time-dependent alpha_u,i (Price 2008), held down where the viscosity "
-                       "switch is on",
-                       conductivity_switch_names()),
-            real_key("effects.artificial_conductivity.alpha_u_min", 0.0,
-                     "switch: floor of alpha_u,i", 0.0, 10.0),
-            real_key("effects.artificial_conductivity.decay", 0.1,
-                     "switch: decay constant l in tau = h / (l v_sig)", 0.0, 10.0, true)};
-  if (effect == "external_gravity")
-    return {real_list_key("effects.external_gravity.acceleration", "[0.0, 0.0, 0.0]",
-                          "uniform acceleration (x, y, z)", 3)};
-  return {};
 }
 
 std::vector<std::string> raw_string_list(const toml::table& document, const std::string& path) {
@@ -132,46 +76,73 @@ std::string line_of(const toml::node* node, const std::string& source) {
   return source + ":" + std::to_string(node->source().begin.line);
 }
 
+// Keys that have moved: the message names the new place.
+void refuse_moved_keys(const toml::table& document, const std::string& source) {
+  for (const char* key : {"method", "rtol", "atol", "max_steps"}) {
+    const std::string old_path = std::string("integrator.") + key;
+    if (const toml::node* node = document.at_path(old_path).node())
+      throw ConfigError(line_of(node, source) + ": '" + old_path +
+                        "' is ARKODE's own key and now lives in its table: write "
+                        "'integrator.arkode." +
+                        key + "' ([integrator.arkode] " + key + " = ...)");
+  }
+}
+
+// A parameter table of a component that is not chosen is a mistake the user
+// must hear about: it would otherwise be silently ignored. `kind` is the
+// table holding the components' tables ("effects", "integrator"), `what`
+// the word for one ("effect"), `chosen_text` how the choice reads in the
+// message ("effects.enabled = [...]").
+void refuse_unchosen_tables(const toml::table& document, const std::string& source,
+                            const std::string& kind, const std::string& what,
+                            const std::vector<std::string>& known,
+                            const std::vector<std::string>& chosen,
+                            const std::string& chosen_text, const std::string& remedy) {
+  const toml::table* table = document.at_path(kind).as_table();
+  if (!table) return;
+  for (auto&& [key, value] : *table) {
+    const std::string name(key.str());
+    if (!value.is_table()) continue;
+    const bool is_known = std::find(known.begin(), known.end(), name) != known.end();
+    const bool is_chosen = std::find(chosen.begin(), chosen.end(), name) != chosen.end();
+    if (!is_known)
+      throw ConfigError(line_of(&value, source) + ": [" + kind + "." + name +
+                        "] names an unknown " + what + "; known " + what + "s: " + join(known));
+    if (!is_chosen)
+      throw ConfigError(line_of(&value, source) + ": [" + kind + "." + name +
+                        "] gives parameters for '" + name + "', which is not in " + chosen_text +
+                        "; " + remedy + " or remove the table (known " + what + "s: " +
+                        join(known) + ")");
+  }
+}
+
 }  // namespace
 
 Schema scene_schema(const toml::table& document, const std::string& source) {
   Schema schema = common_keys();
   const Schema limits = budget_keys();
   schema.insert(schema.end(), limits.begin(), limits.end());
+  auto add = [&](const Schema& extra) { schema.insert(schema.end(), extra.begin(), extra.end()); };
   const std::string generator = document.at_path("problem.generator").value_or(std::string{});
-  if (!generator.empty()) {
-    const auto names = problem_generator_names();
-    if (std::find(names.begin(), names.end(), generator) != names.end()) {
-      const Schema extra = find_generator(generator).keys();
-      schema.insert(schema.end(), extra.begin(), extra.end());
-    }
-    // An unknown generator is reported by validation, with the choices.
-  }
+  // An unknown generator, integrator or effect is reported by validation,
+  // with the choices.
+  for (const auto& g : problem_generators())
+    if (g.name == generator) add(g.keys());
+  refuse_moved_keys(document, source);
+  const std::string integrator =
+      document.at_path("integrator.name").value_or(std::string{"leapfrog"});
+  for (const auto& entry : integrator_entries())
+    if (entry.name == integrator) add(entry.keys());
+  refuse_unchosen_tables(document, source, "integrator", "integrator",
+                         names_of(integrator_entries()), {integrator},
+                         "integrator.name = \"" + integrator + "\"",
+                         "set integrator.name = \"NAME\"");
   const std::vector<std::string> enabled = raw_string_list(document, "effects.enabled");
-  for (const auto& effect : enabled) {
-    const Schema extra = effect_keys(effect);
-    schema.insert(schema.end(), extra.begin(), extra.end());
-  }
-  // A parameter table for an effect that is not enabled is a mistake the
-  // user must hear about: it would otherwise be silently ignored.
-  if (const toml::table* effects = document.at_path("effects").as_table()) {
-    for (auto&& [key, value] : *effects) {
-      const std::string name(key.str());
-      if (!value.is_table()) continue;
-      const auto& known = known_effects();
-      const bool is_known = std::find(known.begin(), known.end(), name) != known.end();
-      const bool is_enabled = std::find(enabled.begin(), enabled.end(), name) != enabled.end();
-      if (!is_known)
-        throw ConfigError(line_of(&value, source) + ": [effects." + name +
-                          "] names an unknown effect; known effects: " + join(known));
-      if (!is_enabled)
-        throw ConfigError(line_of(&value, source) + ": [effects." + name +
-                          "] gives parameters for '" + name +
-                          "', which is not in effects.enabled = [" + join(enabled) +
-                          "]; add it there or remove the table (known effects: " + join(known) +
-                          ")");
-    }
-  }
+  for (const auto& name : enabled)
+    for (const auto& entry : effect_entries())
+      if (entry.name == name) add(entry.keys());
+  refuse_unchosen_tables(document, source, "effects", "effect", names_of(effect_entries()),
+                         enabled, "effects.enabled = [" + join(enabled) + "]", "add it there");
   return schema;
 }
 
@@ -221,14 +192,6 @@ std::filesystem::path find_scene_file(const std::string& name_or_path) {
 
 namespace {
 
-// A switch's floor must not exceed its ceiling.
-void require_floor_below_ceiling(const std::string& source, const std::string& floor_key,
-                                 double floor, const std::string& ceiling_key, double ceiling) {
-  if (floor > ceiling)
-    throw ConfigError(source + ": " + floor_key + " (" + std::to_string(floor) +
-                      ") must not exceed " + ceiling_key + " (" + std::to_string(ceiling) + ")");
-}
-
 // A scene that names no kernel.eta gets the kernel's default for its
 // dimension, written into the document so that the resolved scene (dry run,
 // scene.toml, snapshots) shows the value used. Invalid names or dimensions are
@@ -237,7 +200,7 @@ void fill_default_eta(toml::table& document) {
   if (document.at_path("kernel.eta")) return;
   const std::string kernel = document.at_path("kernel.name").value_or(std::string{"cubic_spline"});
   const std::int64_t dimension = document.at_path("problem.dimension").value_or(std::int64_t{1});
-  const auto& names = Kernel::names();
+  const auto names = names_of(kernel_entries());
   if (dimension < 1 || dimension > 3 || std::find(names.begin(), names.end(), kernel) == names.end())
     return;
   toml::table* table = document["kernel"].as_table();
@@ -277,58 +240,20 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
                       " must be below time.end = " + c.to_text("time.end"));
   s.max_steps = c.integer("time.max_steps");
   s.statistics_every = c.integer("output.statistics_every");
-  s.kernel_name = c.string("kernel.name");
+  s.kernel = Kernel::from_name(c.string("kernel.name"), s.dimension);
   s.eta = c.real("kernel.eta");
   s.h_tolerance = c.real("density.tolerance");
   s.h_max_iterations = c.integer("density.max_iterations");
-  s.integrator = c.string("integrator.name");
-  s.cfl = c.real("integrator.cfl");
-  s.force_factor = c.real("integrator.force_factor");
+  s.integrator = &find_component(integrator_entries(), c.string("integrator.name"), "integrator");
+  s.time_steps = {c.real("integrator.cfl"), c.real("integrator.force_factor")};
   s.fixed_dt = c.real("integrator.fixed_dt");
-  s.method = c.string("integrator.method");
-  s.rtol = c.real("integrator.rtol");
-  s.atol = c.real("integrator.atol");
-  s.arkode_max_steps = c.integer("integrator.max_steps");
-  s.eos = c.string("eos.name");
-  s.gamma = c.real("eos.gamma");
-  s.isothermal_sound_speed = c.real("eos.sound_speed");
-
-  EffectSettings& e = s.effects;
-  e.enabled = c.string_list("effects.enabled");
-  auto on = [&](const char* name) {
-    return std::find(e.enabled.begin(), e.enabled.end(), name) != e.enabled.end();
-  };
-  e.viscosity = on("artificial_viscosity");
-  e.conductivity = on("artificial_conductivity");
-  e.gravity = on("external_gravity");
-  if (e.viscosity) {
-    auto& v = e.viscosity_settings;
-    v.alpha = c.real("effects.artificial_viscosity.alpha");
-    v.beta = c.real("effects.artificial_viscosity.beta");
-    v.balsara = c.boolean("effects.artificial_viscosity.balsara");
-    v.switch_kind = viscosity_switch_from_name(c.string("effects.artificial_viscosity.switch"));
-    v.alpha_min = c.real("effects.artificial_viscosity.alpha_min");
-    v.alpha_max = c.real("effects.artificial_viscosity.alpha_max");
-    v.decay = c.real("effects.artificial_viscosity.decay");
-    if (v.time_dependent())
-      require_floor_below_ceiling(source, "effects.artificial_viscosity.alpha_min", v.alpha_min,
-                                  "alpha_max", v.alpha_max);
-  }
-  if (e.conductivity) {
-    auto& k = e.conductivity_settings;
-    k.alpha_u = c.real("effects.artificial_conductivity.alpha_u");
-    k.switch_kind =
-        conductivity_switch_from_name(c.string("effects.artificial_conductivity.switch"));
-    k.alpha_u_min = c.real("effects.artificial_conductivity.alpha_u_min");
-    k.decay = c.real("effects.artificial_conductivity.decay");
-    if (k.switched())
-      require_floor_below_ceiling(source, "effects.artificial_conductivity.alpha_u_min",
-                                  k.alpha_u_min, "alpha_u", k.alpha_u);
-  }
-  if (e.gravity) {
-    const auto g = c.real_list("effects.external_gravity.acceleration");
-    std::copy(g.begin(), g.end(), e.gravity_acceleration.begin());
-  }
+  s.eos = EquationOfState::from_name(c.string("eos.name"), c.real("eos.gamma"),
+                                     c.real("eos.sound_speed"));
+  s.effects.enabled = c.string_list("effects.enabled");
+  for (const auto& entry : effect_entries())
+    if (std::find(s.effects.enabled.begin(), s.effects.enabled.end(), entry.name) !=
+        s.effects.enabled.end())
+      entry.read(c, source, s.effects);
 
   // Output schedule: explicit times, or every interval, always ending at t_end.
   std::vector<double> times = c.real_list("output.times");
@@ -364,6 +289,27 @@ Scene load_scene(const std::filesystem::path& path, const std::vector<std::strin
 Scene load_scene_text(const std::string& text, const std::string& name,
                       const std::string& source_name, const std::vector<std::string>& overrides) {
   return resolve(parse_toml(text, source_name), name, source_name, overrides);
+}
+
+Scene load_stored_scene(const std::string& text, const std::string& name,
+                        const std::string& source_name) {
+  toml::table document = parse_toml(text, source_name);
+  if (toml::table* integrator = document["integrator"].as_table()) {
+    const bool arkode = integrator->get_as<std::string>("name") &&
+                        integrator->get_as<std::string>("name")->get() == "arkode";
+    for (const char* key : {"method", "rtol", "atol", "max_steps"}) {
+      toml::node* value = integrator->get(key);
+      if (!value) continue;
+      if (arkode) {
+        if (!integrator->contains("arkode")) integrator->insert("arkode", toml::table{});
+        toml::table* own = (*integrator)["arkode"].as_table();
+        if (own && !own->contains(key))
+          value->visit([&](auto&& v) { own->insert(key, v); });
+      }
+      integrator->erase(key);
+    }
+  }
+  return resolve(std::move(document), name, source_name, {});
 }
 
 }  // namespace sph

@@ -74,7 +74,7 @@ QUICK = {"scene": "sod", "resolutions": [64, 128, 256], "kernels": [("cubic_spli
          "integrators": ["leapfrog", "arkode:bogacki_shampine_3:1e-3"], "repeats": 1}
 # Keys the sweep sets itself; --set may not override them.
 SWEPT_KEYS = {"problem.resolution", "problem.dimension", "kernel.name", "kernel.eta",
-              "integrator.name", "integrator.method", "integrator.rtol", "output.every"}
+              "integrator.name", "integrator.arkode.method", "integrator.arkode.rtol", "output.every"}
 COLUMNS = ["scene", "dimension", "particles", "resolution", "kernel", "eta", "integrator",
            "method", "rtol", "steps", "rhs_evaluations", "wall_seconds", "L1_density",
            "L1_velocity", "L1_pressure", "energy_error"]
@@ -300,9 +300,9 @@ def make_settings(plan, user_sets):
                     if eta:
                         sets.append(f"kernel.eta={eta}")
                     if method:
-                        sets.append(f"integrator.method={method}")
+                        sets.append(f"integrator.arkode.method={method}")
                     if rtol:
-                        sets.append(f"integrator.rtol={rtol}")
+                        sets.append(f"integrator.arkode.rtol={rtol}")
                     ident = "_".join(str(p) for p in (
                         os.path.splitext(os.path.basename(sweep["scene"]))[0],
                         f"{sweep['dimension'] or 'D'}d", f"r{resolution}", kernel, eta or "eta",
@@ -476,10 +476,10 @@ def public_row(setting):
         "kernel": setting["kernel"],
         "eta": summary.get("eta", float(setting["eta"]) if setting["eta"] else None),
         "integrator": setting["integrator"],
-        # Leapfrog has no method or tolerance: leave them empty rather than copy the scene's.
-        "method": (summary.get("method") or setting["method"])
+        # Leapfrog has no method or tolerance; the integrator's own settings say which.
+        "method": (summary.get("integrator_settings", {}).get("method") or setting["method"])
         if setting["integrator"] != "leapfrog" else None,
-        "rtol": (summary.get("rtol") or float(setting["rtol"] or "nan"))
+        "rtol": (summary.get("integrator_settings", {}).get("rtol") or float(setting["rtol"] or "nan"))
         if setting["integrator"] != "leapfrog" else None,
         "steps": counters.get("steps", summary.get("steps")),
         "rhs_evaluations": counters.get("rhs_evaluations"),

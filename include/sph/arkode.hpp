@@ -12,7 +12,7 @@
 // copied into the particles (for each evaluation and after each step).
 //
 // Tolerances (ERKStepSVtolerances): component i is accepted when its local
-// error is below rtol·|y_i| + atol·s_i. integrator.atol is dimensionless; the
+// error is below rtol·|y_i| + atol·s_i. integrator.arkode.atol is dimensionless; the
 // scale s_i is fixed at initialise() from the starting state:
 //   positions:        the mean particle spacing (box volume / N)^(1/D)
 //   velocities:       max over particles of max(|v|, c_s)
@@ -22,7 +22,7 @@
 // the distance a particle has travelled across periodic boxes.
 //
 // Step limits: ARKODE's stability hook (ERKStepSetStabilityFn) returns
-// RightHandSide::time_step (the integrator.cfl Courant and force criteria) at
+// global_time_step (timestep.hpp: the integrator.cfl Courant and force criteria) at
 // the state ARKODE proposes to step from, so a loose tolerance cannot step
 // past the CFL limit. The first step, which ARKODE chooses before it calls the
 // hook, is tried at the CFL step of the initial state and cut by the error
@@ -34,7 +34,7 @@
 // (ERKStepSetStopTime), so output times are hit exactly. Because each call
 // takes only one step, ARKODE's own per-call step limit never trips; the
 // integrator counts steps per output interval itself and stops with
-// ARK_TOO_MUCH_WORK after integrator.max_steps, as ARKODE would in normal mode.
+// ARK_TOO_MUCH_WORK after integrator.arkode.max_steps, as ARKODE would in normal mode.
 //
 // Between steps the state lives in y; the particles hold a copy, evaluated
 // there, so their derived fields (density, pressure, ...) match the returned
@@ -44,8 +44,8 @@
 // agrees with an uninterrupted one to the tolerance, not bit for bit.
 //
 // Per-particle state outside y (the time-dependent viscosity α_i) is advanced
-// by RightHandSide::end_of_step after each step, as with leapfrog: first-order
-// operator splitting of that equation.
+// by the effects after each step (Integrator::step), as with leapfrog:
+// first-order operator splitting of that equation.
 #pragma once
 
 #include <memory>
@@ -66,7 +66,7 @@ struct ArkodeSettings {
   double fixed_dt = 0.0;    // > 0: fixed step, no error control, no CFL bound
 };
 
-// The explicit Butcher tables a scene may name (integrator.method), with
+// The explicit Butcher tables a scene may name (integrator.arkode.method), with
 // ARKODE's name for each and its order of accuracy.
 struct ArkodeMethod {
   std::string name;         // "bogacki_shampine_3"
@@ -90,13 +90,6 @@ class Arkode final : public Integrator<D> {
   // (Re)creates the ARKODE integrator at `time` from the particle state;
   // resets the counters.
   void initialise(Particles<D>& particles, double time) override;
-  // One ARKODE step toward t_stop. `time` must be the time initialise() was
-  // given or step() last returned, and the first call fixes the direction of
-  // integration (std::invalid_argument otherwise). A failure throws
-  // StateError naming ARKODE's flag (e.g. ARK_TOO_MUCH_WORK) and what to try;
-  // an exception thrown by the right-hand side is rethrown as it was. Either
-  // way the particles are left at the last good state.
-  double step(Particles<D>& particles, double time, double t_stop) override;
   double last_step() const override { return last_dt_; }
   // steps, step_attempts, rhs_evaluations (ARKODE's count of f calls),
   // sph_evaluations (RightHandSide evaluations actually made: a call at a
@@ -105,13 +98,24 @@ class Arkode final : public Integrator<D> {
   // (ARKODE's adaptivity counts: which bound set the proposed step),
   // min_step, max_step.
   std::vector<std::pair<std::string, double>> counters() const override;
+  std::vector<std::pair<std::string, std::string>> settings() const override;
+
+ protected:
+  // One ARKODE step toward t_stop. `time` must be the time initialise() was
+  // given or the last step returned, and the first call fixes the direction
+  // of integration (std::invalid_argument otherwise). A failure throws
+  // StateError naming ARKODE's flag (e.g. ARK_TOO_MUCH_WORK) and what to try;
+  // an exception thrown by the right-hand side is rethrown as it was. Either
+  // way the particles are left at the last good state.
+  StepTaken advance(Particles<D>& particles, double time, double t_stop) override;
+  void after_effects_advanced() override;
 
  private:
   struct Solver;  // the SUNDIALS objects and the callbacks' state
 
   [[noreturn]] void fail(int flag, double time) const;
 
-  RightHandSide<D>& rhs_;
+  using Integrator<D>::rhs_;
   ArkodeSettings settings_;
   std::unique_ptr<Solver> solver_;
   double last_dt_ = 0.0;

@@ -107,6 +107,11 @@ class Config {
   std::vector<std::string> order_;
 };
 
+// Throws ConfigError naming `source` and both keys when a switch's floor
+// exceeds its ceiling.
+void require_floor_below_ceiling(const std::string& source, const std::string& floor_key,
+                                 double floor, const std::string& ceiling_key, double ceiling);
+
 // Levenshtein distance, for suggestions.
 std::size_t edit_distance(std::string_view a, std::string_view b);
 // The closest candidate to `word`, or empty when none is close.

@@ -1,111 +1,97 @@
-// The optional physics a scene names in effects.enabled, and nothing else:
-//   artificial_viscosity     pair term (hydro.cpp), Monaghan (1997); optional
-//                            Balsara (1995, J. Comput. Phys. 121, 357) limiter
-//                            and a time-dependent α_i: Morris & Monaghan
-//                            (1997, J. Comput. Phys. 136, 41) or Cullen &
-//                            Dehnen (2010, MNRAS 408, 669) with its limiter
-//   artificial_conductivity  pair term (hydro.cpp), Price (2008, J. Comput.
-//                            Phys. 227, 10040); optionally switched: α_u,i
-//                            grows with |∇²u| (Price 2008 eq. 34) and is held
-//                            down where the viscosity switch is on (Borrow et
-//                            al. 2022, MNRAS 511, 2367, SPHENIX eq. 28)
-//   external_gravity         body term: a uniform acceleration
-// Each effect has the same small interface: its settings (read from the
-// scene), what it needs per particle (allocated only when on), and what it
-// does outside the pair loop. The pair terms themselves are template flags of
-// the force loop.
+// The optional physics a scene names in effects.enabled, and nothing else.
+// Each effect is one header in include/sph/effects/ and one source in
+// src/effects/ (its settings, its scene keys, its physics), following the
+// contract in effects/contract.hpp:
+//   artificial_viscosity     pair term, with an evolved α_i when switched
+//   artificial_conductivity  pair term, with an evolved α_u,i when switched
+//   external_gravity         body term
+// This header is the list of them: the settings a scene resolves to, and the
+// set of effect objects a right-hand side holds. Adding an effect adds one
+// member to each (in the order its pair term joins the force loop) and one
+// line to the registry (src/registry.cpp).
 #pragma once
 
-#include <array>
+#include <optional>
 #include <string>
+#include <tuple>
+#include <utility>
+#include <variant>
 #include <vector>
 
-#include "sph/particles.hpp"
+#include "sph/effects/artificial_conductivity.hpp"
+#include "sph/effects/artificial_viscosity.hpp"
+#include "sph/effects/external_gravity.hpp"
 
 namespace sph {
 
-enum class ViscositySwitch { none, morris_monaghan, cullen_dehnen };
-const std::vector<std::string>& viscosity_switch_names();  // in the order of the enum
-ViscositySwitch viscosity_switch_from_name(const std::string& name);
-
-struct ViscositySettings {
-  double alpha = 1.0;
-  double beta = 2.0;
-  bool balsara = false;
-  ViscositySwitch switch_kind = ViscositySwitch::none;
-  double alpha_min = 0.1;
-  double alpha_max = 1.0;
-  // Decay rate constant: τ = h / (decay c) for Morris & Monaghan (1997),
-  // τ = h / (decay v_sig) for Cullen & Dehnen (2010), whose 2ℓ = 0.1.
-  double decay = 0.1;
-
-  bool time_dependent() const { return switch_kind != ViscositySwitch::none; }
-  bool cullen_dehnen() const { return switch_kind == ViscositySwitch::cullen_dehnen; }
-  bool needs_velocity_gradients() const { return balsara || time_dependent(); }
-};
-
-enum class ConductivitySwitch { none, price_2008 };
-const std::vector<std::string>& conductivity_switch_names();  // in the order of the enum
-ConductivitySwitch conductivity_switch_from_name(const std::string& name);
-
-struct ConductivitySettings {
-  double alpha_u = 1.0;  // constant α_u, or the ceiling of the switched α_u,i
-  ConductivitySwitch switch_kind = ConductivitySwitch::none;
-  double alpha_u_min = 0.0;
-  double decay = 0.1;  // τ = h / (decay v_sig)
-  bool switched() const { return switch_kind != ConductivitySwitch::none; }
-};
-
+// Each effect's settings, present when the scene enables it.
 struct EffectSettings {
-  bool viscosity = false;
-  bool conductivity = false;
-  bool gravity = false;
-  ViscositySettings viscosity_settings;
-  ConductivitySettings conductivity_settings;
-  std::array<double, 3> gravity_acceleration{0.0, 0.0, 0.0};
+  std::optional<ViscositySettings> viscosity;
+  std::optional<ConductivitySettings> conductivity;
+  std::optional<GravitySettings> gravity;
   std::vector<std::string> enabled;  // as the scene named them
 };
 
-// Every effect name a scene may list.
-const std::vector<std::string>& known_effects();
+// An effect's pair-term variant with NoPairTerm added in front: what the
+// force loop gets for it when it is off.
+template <class Variant>
+struct WithNoPairTerm;
+template <class... T>
+struct WithNoPairTerm<std::variant<T...>> {
+  using type = std::variant<NoPairTerm, T...>;
+};
+template <>
+struct WithNoPairTerm<std::variant<NoPairTerm>> {
+  using type = std::variant<NoPairTerm>;
+};
 
-// Allocates the per-particle fields the enabled effects need (α_i for a
-// time-dependent viscosity starts at the scene's alpha, α_u,i at alpha_u_min).
+// The enabled effects of one run, built once from their settings.
 template <int D>
-void allocate_effect_fields(Particles<D>& particles, const EffectSettings& effects);
+struct EffectSet {
+  std::optional<ArtificialViscosity<D>> viscosity;
+  std::optional<ArtificialConductivity<D>> conductivity;
+  std::optional<ExternalGravity<D>> gravity;
 
-// Effective α_i for this pass: α_i (or the constant α) times the Balsara
-// factor |∇·v| / (|∇·v| + |∇×v| + 1e-4 c/h) when the limiter is on.
-template <int D>
-void effective_viscosity(const Particles<D>& particles, const ViscositySettings& settings,
-                         ScalarArray& alpha_effective);
+  EffectSet() = default;
+  explicit EffectSet(const EffectSettings& settings) {
+    if (settings.viscosity) viscosity.emplace(*settings.viscosity);
+    if (settings.conductivity) conductivity.emplace(*settings.conductivity);
+    if (settings.gravity) gravity.emplace(*settings.gravity);
+  }
 
-// Effective α_u,i for this pass: the constant α_u, or the switched α_u,i held
-// below α_u (1 - α_i / α_max) when a viscosity switch runs (SPHENIX eq. 28):
-// conduction at contacts, not on top of the viscosity in shocks.
-template <int D>
-void effective_conductivity(const Particles<D>& particles, const EffectSettings& effects,
-                            ScalarArray& alpha_u_effective);
+  // Calls f(effect) for every enabled effect, in the order above.
+  template <class F>
+  void for_each(F&& f) {
+    std::apply([&](auto&... effect) { ((effect ? f(*effect) : void()), ...); }, members());
+  }
+  template <class F>
+  void for_each(F&& f) const {
+    std::apply([&](const auto&... effect) { ((effect ? f(*effect) : void()), ...); },
+               members());
+  }
 
-// Advances every time-dependent coefficient over a step of length dt (the
-// state at the end of the step has just been evaluated):
-//  - Morris & Monaghan (1997): dα/dt = -(α - α_min)/τ + max(-∇·v, 0)(α_max - α),
-//    linear in α, so advanced exactly: unconditionally stable.
-//  - Cullen & Dehnen (2010) eqs. 13-18: A_i = ξ_i max(-d(∇·v)/dt, 0) with
-//    d(∇·v)/dt from the last two evaluations, α_loc = α_max h² A / (v_sig² + h² A);
-//    α_i jumps up to α_loc at once and decays towards it with τ = h/(decay v_sig).
-//  - Price (2008) conductivity switch: dα_u/dt = -(α_u - α_u,min)/τ + S (α_u,max - α_u),
-//    S = h |∇²u| / sqrt(u) (the source bounded by α_u,max as Rosswog et al. 2000
-//    bound α), advanced exactly like the Morris & Monaghan α.
-template <int D>
-void advance_effect_switches(Particles<D>& particles, const EffectSettings& effects, double dt);
+  // The pair terms of this pass, one variant per effect (NoPairTerm when it
+  // is off), in the order above: the force loop's template arguments.
+  auto pair_terms(const Particles<D>& p) {
+    return std::apply([&](auto&... effect) { return std::make_tuple(terms_of(effect, p)...); },
+                      members());
+  }
 
-// Adds the uniform acceleration (body term: no pair loop).
-template <int D>
-void apply_external_gravity(Particles<D>& particles, const std::array<double, 3>& g);
+ private:
+  auto members() { return std::tie(viscosity, conductivity, gravity); }
+  auto members() const { return std::tie(viscosity, conductivity, gravity); }
 
-// -Σ m g·x: the potential energy of the uniform field, for energy accounting.
+  template <class E>
+  auto terms_of(std::optional<E>& effect, const Particles<D>& p) {
+    using Terms = typename WithNoPairTerm<typename E::PairTerms>::type;
+    if (!effect) return Terms(NoPairTerm{});
+    return std::visit([](const auto& term) { return Terms(term); }, effect->pair_terms(p, *this));
+  }
+};
+
+// The pair terms of one pass: a tuple with one variant per effect.
 template <int D>
-double gravity_potential_energy(const Particles<D>& particles, const std::array<double, 3>& g);
+using PairTermSet =
+    decltype(std::declval<EffectSet<D>&>().pair_terms(std::declval<const Particles<D>&>()));
 
 }  // namespace sph

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "sph/domain.hpp"
-#include "sph/particles.hpp"
+#include "sph/types.hpp"
 
 namespace sph {
 
@@ -134,25 +134,12 @@ class CellList {
   std::vector<std::int64_t> cell_of_;
 };
 
-// Builds the symmetric list: j is a neighbour of i (j != i) when
-// |r_ij| < support * max(h_i, h_j), as the union of the gather lists
-// (r < H h_i) and their transpose, so no particle searches further than its
-// own H h_i. Each particle's neighbours are in increasing index order.
-// Deterministic for any thread count. Throws std::invalid_argument when
-// some H h_i exceeds cells.radius_limit().
-template <int D>
-void build_symmetric_neighbours(const CellList<D>& cells, const VecArray<D>& positions,
-                                const ScalarArray& smoothing_length, double support,
-                                const Domain<D>& domain, NeighbourList& list);
-
-// The same from gather lists already in hand (j with r < H h_i, each sorted
-// by index), e.g. the ones the density pass found: no search at all.
+// The symmetric list, j a neighbour of i (j != i) when |r_ij| < H max(h_i,
+// h_j), from gather lists already in hand (j with r < H h_i, each sorted by
+// index), e.g. the ones the density pass found: the union of the lists and
+// their transpose, so no particle searches further than its own H h_i, and
+// no search at all here. Each particle's neighbours are in increasing index
+// order; deterministic for any thread count.
 void symmetric_from_gathered(const NeighbourList& gathered, NeighbourList& list);
-
-// Reference O(N²) search with the same criterion, for tests.
-template <int D>
-NeighbourList brute_force_neighbours(const VecArray<D>& positions,
-                                     const ScalarArray& smoothing_length, double support,
-                                     const Domain<D>& domain, bool symmetric);
 
 }  // namespace sph

@@ -1,21 +1,11 @@
 // The state of the gas, as a structure of arrays: one Eigen column (or row
-// of a D×N matrix) per field. Fields that only an effect needs live in
-// EffectFields and are allocated only when that effect is enabled.
+// of a D×N matrix) per field. Fields that only an effect needs are empty
+// (size 0) unless that effect is enabled (see effects.hpp).
 #pragma once
 
-#include <Eigen/Core>
-#include <cstdint>
+#include "sph/types.hpp"
 
 namespace sph {
-
-template <int D>
-using Vec = Eigen::Matrix<double, D, 1>;
-
-template <int D>
-using VecArray = Eigen::Matrix<double, D, Eigen::Dynamic>;  // column i: particle i
-
-using ScalarArray = Eigen::VectorXd;
-using IdArray = Eigen::Matrix<std::int64_t, Eigen::Dynamic, 1>;
 
 template <int D>
 struct Particles {

@@ -4,7 +4,7 @@
 // it. Generators contain no physics (Athena++'s pgen rule): they only read
 // their parameters and fill the initial state.
 //
-// All generators are listed by name in one file, src/problems/registry.cpp.
+// All generators are listed by name in the registry, src/registry.cpp.
 #pragma once
 
 #include <optional>
@@ -82,10 +82,6 @@ ProblemGenerator make_generator() {
   return g;
 }
 
-const std::vector<ProblemGenerator>& problem_generators();
-std::vector<std::string> problem_generator_names();
-// Throws ConfigError listing the known generators.
-const ProblemGenerator& find_generator(const std::string& name);
 
 template <int D>
 InitialState<D> generate_initial_state(const Scene& scene);

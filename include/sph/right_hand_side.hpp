@@ -1,8 +1,10 @@
 // The right-hand side of the equations of motion, the one object both
 // integrators call: given positions, velocities and internal energies, it
-// recomputes neighbours, density and h, pressure, and then accelerations and
-// du/dt with the enabled effects. Physics never sees the time step here; the
-// integrators own it (PySPH's rule).
+// wraps positions into the box, recomputes neighbours, density and h,
+// pressure, and then accelerations and du/dt with the enabled effects.
+// Physics never sees the time step here; the integrators own it (PySPH's
+// rule), and after each step the integrator base class lets the effects
+// advance their own state (Integrator::step).
 //
 // It holds its workspace (cell list, neighbour list, effect scratch arrays),
 // so one evaluation allocates nothing once the sizes have settled. It holds
@@ -10,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 
 #include "sph/density.hpp"
 #include "sph/domain.hpp"
@@ -18,13 +21,9 @@
 #include "sph/kernel.hpp"
 #include "sph/neighbours.hpp"
 #include "sph/particles.hpp"
+#include "sph/timestep.hpp"
 
 namespace sph {
-
-struct TimeStepSettings {
-  double cfl = 0.3;           // C_cour in dt = C_cour h / v_sig
-  double force_factor = 0.25;  // C_force in dt = C_force sqrt(h / |a|)
-};
 
 // A non-physical state (NaN, ρ <= 0, u < 0): names the particle.
 class StateError : public std::runtime_error {
@@ -36,18 +35,17 @@ template <int D>
 class RightHandSide {
  public:
   RightHandSide(Domain<D> domain, Kernel kernel, DensitySettings density, EquationOfState eos,
-                EffectSettings effects);
+                const EffectSettings& effects);
 
-  // Fills smoothing_length (starting from the current values), density,
-  // omega, pressure, sound_speed, acceleration, du_dt, signal_velocity.
+  // Wraps positions on periodic axes, then fills smoothing_length (starting
+  // from the current values), density, omega, pressure, sound_speed,
+  // acceleration, du_dt, signal_velocity.
   void evaluate(Particles<D>& particles);
 
-  // Global step: min over particles of the Courant and force criteria.
-  double time_step(const Particles<D>& particles, const TimeStepSettings& settings) const;
-
-  // Work done between steps by effects with their own state (the viscosity
-  // and conductivity switches). dt may be negative when integrating backwards.
-  void end_of_step(Particles<D>& particles, double dt);
+  // Lets every enabled effect advance its own state (the viscosity and
+  // conductivity switches) over a step of length dt just taken; the state at
+  // the end of the step has just been evaluated. dt < 0 integrates backwards.
+  void advance_effects(Particles<D>& particles, double dt);
 
   // Throws StateError naming the first bad particle.
   void check_state(const Particles<D>& particles, double time, std::int64_t step) const;
@@ -55,7 +53,7 @@ class RightHandSide {
   const Domain<D>& domain() const { return domain_; }
   const Kernel& kernel() const { return kernel_; }
   const EquationOfState& eos() const { return eos_; }
-  const EffectSettings& effects() const { return effects_; }
+  const EffectSet<D>& effects() const { return effects_; }
   const NeighbourList& neighbours() const { return neighbours_; }
   const DensityStatistics& last_density_statistics() const { return density_stats_; }
   std::int64_t evaluations() const { return evaluations_; }
@@ -69,12 +67,12 @@ class RightHandSide {
   Kernel kernel_;
   DensitySettings density_settings_;
   EquationOfState eos_;
-  EffectSettings effects_;
+  EffectSet<D> effects_;
+  GradientRequest gradients_;  // what the enabled effects need, fixed per run
+  double signal_beta_ = 2.0;   // the viscosity's β, or 2 without viscosity
   CellList<D> cells_;
   NeighbourList gathered_;    // r < H h_i, from the density pass
   NeighbourList neighbours_;  // r < H max(h_i, h_j), for every pair loop
-  ScalarArray alpha_effective_;
-  ScalarArray alpha_u_effective_;
   DensityStatistics density_stats_;
   std::int64_t evaluations_ = 0;
   std::int64_t pair_interactions_ = 0;
@@ -82,7 +80,8 @@ class RightHandSide {
   std::int64_t density_kernel_evaluations_ = 0;
 };
 
-// Conserved totals of a state, for statistics and tests.
+// Conserved totals of a state, for statistics and tests; `potential` is the
+// sum of the enabled effects' potential energies.
 struct Totals {
   double mass = 0, kinetic = 0, thermal = 0, potential = 0;
   std::array<double, 3> momentum{0, 0, 0};
@@ -90,6 +89,10 @@ struct Totals {
 };
 
 template <int D>
-Totals compute_totals(const Particles<D>& particles, const EffectSettings& effects);
+Totals compute_totals(const Particles<D>& particles, const EffectSet<D>& effects);
+template <int D>
+Totals compute_totals(const Particles<D>& particles, const EffectSettings& effects) {
+  return compute_totals(particles, EffectSet<D>(effects));
+}
 
 }  // namespace sph

@@ -1,8 +1,12 @@
 // A scene: one TOML file in problems/ that names a problem generator, its
 // parameters, and the numerical choices (kernel, integrator, effects, output).
-// This module declares the scene schema and turns a validated document into a
-// typed Scene. Loading is strict (see config.hpp): nothing is written before a
-// scene has loaded cleanly.
+// This module owns the keys every scene shares (problem, time, output,
+// kernel, density, the shared integrator and eos keys) and adds the keys of
+// each chosen component from the registry (registry.hpp): the generator's
+// problem.* keys, the integrator's [integrator.NAME] table, each enabled
+// effect's [effects.NAME] table. A table of a component that is not chosen
+// is an error. The result is a typed Scene; loading is strict (config.hpp):
+// nothing is written before a scene has loaded cleanly.
 #pragma once
 
 #include <array>
@@ -12,8 +16,13 @@
 
 #include "sph/config.hpp"
 #include "sph/effects.hpp"
+#include "sph/eos.hpp"
+#include "sph/kernel.hpp"
+#include "sph/timestep.hpp"
 
 namespace sph {
+
+struct IntegratorEntry;
 
 struct Scene {
   std::string name;  // file stem, e.g. "sod"
@@ -32,23 +41,16 @@ struct Scene {
   std::vector<double> output_times;  // sorted, all <= t_end, ending at t_end
   long statistics_every = 1;
 
-  std::string kernel_name = "cubic_spline";
+  Kernel kernel = Kernel::from_name("cubic_spline", 1);  // for this scene's dimension
   double eta = 1.2;
   double h_tolerance = 1e-6;
   long h_max_iterations = 50;
 
-  std::string integrator = "leapfrog";
-  double cfl = 0.3;
-  double force_factor = 0.25;
-  double fixed_dt = 0.0;
-  std::string method = "bogacki_shampine_3";
-  double rtol = 1e-4;
-  double atol = 1e-8;
-  long arkode_max_steps = 100000;  // per output interval
+  const IntegratorEntry* integrator = nullptr;  // the registry's entry, set by resolve
+  TimeStepSettings time_steps;                  // integrator.cfl, integrator.force_factor
+  double fixed_dt = 0.0;                        // > 0: a fixed step (integrator.fixed_dt)
 
-  std::string eos = "ideal_gas";
-  double gamma = 5.0 / 3.0;
-  double isothermal_sound_speed = 1.0;
+  EquationOfState eos;
 
   EffectSettings effects;
 };
@@ -65,9 +67,15 @@ std::filesystem::path problems_directory();
 
 // Loads, applies `--set` overrides, validates and resolves.
 Scene load_scene(const std::filesystem::path& path, const std::vector<std::string>& overrides = {});
-// The same from TOML text (a snapshot's stored scene).
+// The same from TOML text.
 Scene load_scene_text(const std::string& text, const std::string& name,
                       const std::string& source_name,
                       const std::vector<std::string>& overrides = {});
+// A scene stored in a snapshot, which may be older than this program: keys
+// that have moved since (ARKODE's integrator.method, rtol, atol, max_steps,
+// now in [integrator.arkode]) are moved, or dropped when their component is
+// not the chosen one, before it is resolved.
+Scene load_stored_scene(const std::string& text, const std::string& name,
+                        const std::string& source_name);
 
 }  // namespace sph

@@ -16,6 +16,7 @@
 #include "sph/interpolate.hpp"
 #include "sph/json.hpp"
 #include "sph/kernel.hpp"
+#include "sph/registry.hpp"
 #include "sph/problems.hpp"
 #include "sph/provenance.hpp"
 #include "sph/scene.hpp"
@@ -37,7 +38,7 @@ int command_kernels(const std::string& format, double eta_asked) {
   if (format == "json") {
     std::cout << "[\n";
     bool first = true;
-    for (const auto& name : sph::Kernel::names()) {
+    for (const auto& name : sph::names_of(sph::kernel_entries())) {
       for (int d = 1; d <= 3; ++d) {
         const sph::Kernel k = sph::Kernel::from_name(name, d);
         const double eta = eta_for(name, d);
@@ -62,7 +63,7 @@ int command_kernels(const std::string& format, double eta_asked) {
   std::cout << std::left << std::setw(16) << "name" << std::right << std::setw(4) << "D"
             << std::setw(8) << "H" << std::setw(22) << "sigma" << std::setw(14) << "std.dev/h"
             << std::setw(8) << "eta" << std::setw(12) << "neighbours" << "\n";
-  for (const auto& name : sph::Kernel::names()) {
+  for (const auto& name : sph::names_of(sph::kernel_entries())) {
     for (int d = 1; d <= 3; ++d) {
       const sph::Kernel k = sph::Kernel::from_name(name, d);
       const double eta = eta_for(name, d);
@@ -95,6 +96,17 @@ int command_list() {
     }
     std::cout << "  " << std::left << std::setw(14) << file.stem().string() << description << "\n";
   }
+  // What a scene can choose from: the registry (src/registry.cpp).
+  auto section = [](const char* title, const char* key, const auto& entries) {
+    std::cout << "\n" << title << " (" << key << "):\n";
+    for (const auto& e : entries)
+      std::cout << "  " << std::left << std::setw(26) << e.name << e.description << "\n";
+  };
+  section("Problem generators", "problem.generator", sph::problem_generators());
+  section("Kernels", "kernel.name", sph::kernel_entries());
+  section("Integrators", "integrator.name", sph::integrator_entries());
+  section("Equations of state", "eos.name", sph::equation_of_state_entries());
+  section("Effects", "effects.enabled", sph::effect_entries());
   return 0;
 }
 

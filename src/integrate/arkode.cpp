@@ -1,5 +1,9 @@
 #include "sph/arkode.hpp"
 
+#include "sph/json.hpp"
+#include "sph/registry.hpp"
+#include "sph/scene.hpp"
+
 #include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -72,18 +76,18 @@ std::string flag_name(long flag) {
 std::string explain(int flag) {
   switch (flag) {
     case ARK_TOO_MUCH_WORK:
-      return "integrator.max_steps steps were taken in this output interval without reaching its "
-             "end. Raise integrator.max_steps, loosen integrator.rtol / integrator.atol, or check "
+      return "integrator.arkode.max_steps steps were taken in this output interval without reaching its "
+             "end. Raise integrator.arkode.max_steps, loosen integrator.arkode.rtol / integrator.arkode.atol, or check "
              "whether the step is collapsing (a CFL-limited step shrinks when particles approach "
              "each other or the sound speed grows)";
     case ARK_TOO_MUCH_ACC:
       return "the requested accuracy is finer than double precision can resolve at this state. "
-             "Loosen integrator.rtol or raise integrator.atol";
+             "Loosen integrator.arkode.rtol or raise integrator.arkode.atol";
     case ARK_ERR_FAILURE:
       return "the local error test failed repeatedly, or with the smallest step ARKODE allows: "
              "the solution is not smooth here (a shock or contact without enough artificial "
              "viscosity/conductivity) or the state is becoming non-physical. Enable "
-             "artificial_viscosity, loosen integrator.rtol, or use integrator.name = \"leapfrog\"";
+             "artificial_viscosity, loosen integrator.arkode.rtol, or use integrator.name = \"leapfrog\"";
     case ARK_CONV_FAILURE:
       return "a nonlinear solver did not converge (not expected for an explicit method); report "
              "this with the scene";
@@ -92,7 +96,7 @@ std::string explain(int flag) {
     case ARK_REPTD_RHSFUNC_ERR:
     case ARK_UNREC_RHSFUNC_ERR:
       return "the right-hand side (density, forces) could not be evaluated at a state ARKODE "
-             "tried; lower integrator.cfl or tighten integrator.rtol so that stages stay closer "
+             "tried; lower integrator.cfl or tighten integrator.arkode.rtol so that stages stay closer "
              "to the last good state";
     case ARK_TOO_CLOSE:
       return "the stop time is too close to the current time to take a step (round-off level); "
@@ -165,8 +169,7 @@ struct Arkode<D>::Solver {
     if (evaluated_valid && y_state == evaluated) return;
     evaluated_valid = false;
     Particles<D>& p = *particles;
-    p.position = Eigen::Map<const VecArray<D>>(state, D, n);
-    for (Eigen::Index i = 0; i < n; ++i) rhs.domain().wrap(p.position.col(i));
+    p.position = Eigen::Map<const VecArray<D>>(state, D, n);  // wrapped by the evaluation
     p.velocity = Eigen::Map<const VecArray<D>>(state + D * n, D, n);
     p.internal_energy = Eigen::Map<const Eigen::VectorXd>(state + 2 * D * n, n);
     rhs.evaluate(p);
@@ -205,7 +208,7 @@ struct Arkode<D>::Solver {
     *hstab = 0.0;
     try {
       s->evaluate_at(N_VGetArrayPointer(y_in));
-      const double dt = s->rhs.time_step(*s->particles, s->steps);
+      const double dt = global_time_step(*s->particles, s->steps);
       if (std::isfinite(dt) && dt > 0.0) *hstab = dt / kCflFraction;
       return 0;
     } catch (const std::bad_alloc&) {
@@ -248,7 +251,7 @@ double positive_or_one(double x) {
 
 template <int D>
 Arkode<D>::Arkode(RightHandSide<D>& rhs, ArkodeSettings settings)
-    : rhs_(rhs), settings_(std::move(settings)) {
+    : Integrator<D>(rhs), settings_(std::move(settings)) {
   find_entry(settings_.method);
   if (!(settings_.rtol > 0.0))
     throw std::invalid_argument("ARKODE rtol must be positive, not " +
@@ -321,14 +324,14 @@ void Arkode<D>::initialise(Particles<D>& p, double time) {
     // tolerance needs less. ARKODE's own estimate would not see the CFL
     // bound, and from a discontinuity (a shock tube, a blast) it starts with
     // steps of 1e-13 that the driver takes for a collapse (time.dt_floor).
-    const double dt = rhs_.time_step(p, settings_.steps);
+    const double dt = global_time_step(p, settings_.steps);
     if (std::isfinite(dt) && dt > 0.0) s.initial_step = dt;
   }
   solver_ = std::move(solver);
 }
 
 template <int D>
-double Arkode<D>::step(Particles<D>& p, double time, double t_stop) {
+StepTaken Arkode<D>::advance(Particles<D>& p, double time, double t_stop) {
   if (!solver_) throw std::logic_error("Arkode::step called before initialise");
   Solver& s = *solver_;
   if (time != s.t_returned) {
@@ -338,7 +341,7 @@ double Arkode<D>::step(Particles<D>& p, double time, double t_stop) {
         << s.t_returned << "; call initialise() after changing the time or the state";
     throw std::invalid_argument(out.str());
   }
-  if (t_stop == time) return time;
+  if (t_stop == time) return {time, 0.0, false};
   if (&p != s.particles) {
     s.particles = &p;
     s.evaluated_valid = false;
@@ -403,10 +406,26 @@ double Arkode<D>::step(Particles<D>& p, double time, double t_stop) {
   // output time ARKODE returns y interpolated to t_stop, which then needs
   // its own evaluation; otherwise the last evaluation was at this y.
   s.evaluate_at(s.data());
-  rhs_.end_of_step(p, t_reached - time);
-  s.evaluated_valid = false;  // end_of_step may change what the RHS depends on
   s.t_returned = t_reached;
-  return t_reached;
+  return {t_reached, t_reached - time};
+}
+
+template <int D>
+void Arkode<D>::after_effects_advanced() {
+  // The effects' state (α_i) enters the right-hand side: the evaluation the
+  // particles hold is no longer that of y.
+  if (solver_) solver_->evaluated_valid = false;
+}
+
+template <int D>
+std::vector<std::pair<std::string, std::string>> Arkode<D>::settings() const {
+  return {{"method", json_string(settings_.method)},
+          {"rtol", json_number(settings_.rtol)},
+          {"atol", json_number(settings_.atol)},
+          {"max_steps", json_number(static_cast<double>(settings_.max_steps))},
+          {"cfl", json_number(settings_.steps.cfl)},
+          {"force_factor", json_number(settings_.steps.force_factor)},
+          {"fixed_dt", json_number(settings_.fixed_dt)}};
 }
 
 template <int D>
@@ -445,5 +464,44 @@ std::vector<std::pair<std::string, double>> Arkode<D>::counters() const {
 template class Arkode<1>;
 template class Arkode<2>;
 template class Arkode<3>;
+
+namespace {
+
+std::vector<std::string> method_names() {
+  std::vector<std::string> names;
+  for (const auto& m : arkode_methods()) names.push_back(m.name);
+  return names;
+}
+
+Schema arkode_keys() {
+  return {
+      string_key("integrator.arkode.method", "bogacki_shampine_3", "explicit Butcher table",
+                 method_names()),
+      real_key("integrator.arkode.rtol", 1e-4, "relative tolerance", 0.0, 1.0, true),
+      real_key("integrator.arkode.atol", 1e-8,
+               "absolute tolerance, scaled per component (see README)", 0.0, 1.0, true),
+      integer_key("integrator.arkode.max_steps", 100000, "steps allowed per output interval", 1),
+  };
+}
+
+template <int D>
+std::unique_ptr<Integrator<D>> make_arkode(const Scene& scene, RightHandSide<D>& rhs) {
+  const Config& c = scene.config;
+  ArkodeSettings settings;
+  settings.method = c.string("integrator.arkode.method");
+  settings.rtol = c.real("integrator.arkode.rtol");
+  settings.atol = c.real("integrator.arkode.atol");
+  settings.max_steps = c.integer("integrator.arkode.max_steps");
+  settings.steps = scene.time_steps;
+  settings.fixed_dt = scene.fixed_dt;
+  return std::make_unique<Arkode<D>>(rhs, settings);
+}
+
+}  // namespace
+
+IntegratorEntry arkode_entry() {
+  return {"arkode", "SUNDIALS ARKODE ERKStep: explicit Runge-Kutta with error control",
+          &arkode_keys, 1.5, &make_arkode<1>, &make_arkode<2>, &make_arkode<3>};
+}
 
 }  // namespace sph

@@ -2,12 +2,15 @@
 #include <limits>
 
 #include "sph/integrate.hpp"
+#include "sph/json.hpp"
+#include "sph/registry.hpp"
+#include "sph/scene.hpp"
 
 namespace sph {
 
 template <int D>
 Leapfrog<D>::Leapfrog(RightHandSide<D>& rhs, TimeStepSettings settings, double fixed_dt)
-    : rhs_(rhs), settings_(settings), fixed_dt_(fixed_dt) {}
+    : Integrator<D>(rhs), settings_(settings), fixed_dt_(fixed_dt) {}
 
 template <int D>
 void Leapfrog<D>::initialise(Particles<D>& p, double /*time*/) {
@@ -15,9 +18,9 @@ void Leapfrog<D>::initialise(Particles<D>& p, double /*time*/) {
 }
 
 template <int D>
-double Leapfrog<D>::step(Particles<D>& p, double time, double t_stop) {
+StepTaken Leapfrog<D>::advance(Particles<D>& p, double time, double t_stop) {
   const double direction = t_stop >= time ? 1.0 : -1.0;
-  double dt = fixed_dt_ > 0.0 ? fixed_dt_ : rhs_.time_step(p, settings_);
+  double dt = fixed_dt_ > 0.0 ? fixed_dt_ : global_time_step(p, settings_);
   const double remaining = std::abs(t_stop - time);
   // Land on t_stop exactly; avoid a sliver of a step just before it.
   if (dt >= remaining * (1.0 - 1e-12))
@@ -29,8 +32,7 @@ double Leapfrog<D>::step(Particles<D>& p, double time, double t_stop) {
 
   v_half_ = p.velocity + half * p.acceleration;
   u_half_ = p.internal_energy + half * p.du_dt;
-  p.position += dt * v_half_;
-  for (Eigen::Index i = 0; i < p.size(); ++i) rhs_.domain().wrap(p.position.col(i));
+  p.position += dt * v_half_;  // wrapped into the box by the evaluation
   // Predicted v and u at the end of the step feed the velocity- and
   // energy-dependent terms of the new evaluation.
   p.velocity = v_half_ + half * p.acceleration;
@@ -38,14 +40,13 @@ double Leapfrog<D>::step(Particles<D>& p, double time, double t_stop) {
   rhs_.evaluate(p);
   p.velocity = v_half_ + half * p.acceleration;
   p.internal_energy = u_half_ + half * p.du_dt;
-  rhs_.end_of_step(p, dt);
 
   const double taken = std::abs(dt);
   last_dt_ = taken;
   min_dt_ = steps_ == 0 ? taken : std::min(min_dt_, taken);
   max_dt_ = std::max(max_dt_, taken);
   ++steps_;
-  return remaining == std::abs(dt) ? t_stop : time + dt;
+  return {remaining == std::abs(dt) ? t_stop : time + dt, dt};
 }
 
 template <int D>
@@ -56,8 +57,31 @@ std::vector<std::pair<std::string, double>> Leapfrog<D>::counters() const {
           {"max_step", max_dt_}};
 }
 
+template <int D>
+std::vector<std::pair<std::string, std::string>> Leapfrog<D>::settings() const {
+  return {{"cfl", json_number(settings_.cfl)},
+          {"force_factor", json_number(settings_.force_factor)},
+          {"fixed_dt", json_number(fixed_dt_)}};
+}
+
 template class Leapfrog<1>;
 template class Leapfrog<2>;
 template class Leapfrog<3>;
+
+namespace {
+
+template <int D>
+std::unique_ptr<Integrator<D>> make_leapfrog(const Scene& scene, RightHandSide<D>& rhs) {
+  return std::make_unique<Leapfrog<D>>(rhs, scene.time_steps, scene.fixed_dt);
+}
+
+Schema leapfrog_keys() { return {}; }
+
+}  // namespace
+
+IntegratorEntry leapfrog_entry() {
+  return {"leapfrog", "kick-drift-kick leapfrog, second order, time reversible (the default)",
+          &leapfrog_keys, 1.0, &make_leapfrog<1>, &make_leapfrog<2>, &make_leapfrog<3>};
+}
 
 }  // namespace sph

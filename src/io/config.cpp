@@ -618,4 +618,11 @@ std::string nearest(std::string_view word, const std::vector<std::string>& candi
   return best_distance <= limit ? best : "";
 }
 
+void require_floor_below_ceiling(const std::string& source, const std::string& floor_key,
+                                 double floor, const std::string& ceiling_key, double ceiling) {
+  if (floor > ceiling)
+    throw ConfigError(source + ": " + floor_key + " (" + std::to_string(floor) +
+                      ") must not exceed " + ceiling_key + " (" + std::to_string(ceiling) + ")");
+}
+
 }  // namespace sph

@@ -51,7 +51,7 @@ struct FileInitialConditions {
 
   template <int D>
   static InitialState<D> generate(const Scene& s) {
-    const Kernel kernel = Kernel::from_name(s.kernel_name, D);
+    const Kernel kernel = s.kernel;
     InitialConditions<D> ic =
         read_initial_conditions<D>(resolve_path(s), 2.0 * kernel.standard_deviation());
     InitialState<D> out;

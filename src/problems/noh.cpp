@@ -66,7 +66,7 @@ struct NohImplosion {
 
   template <int D>
   static InitialState<D> generate(const Scene& s) {
-    if (s.eos != "ideal_gas")
+    if (s.eos.kind != EquationOfState::Kind::ideal_gas)
       throw ConfigError(s.source + ": the Noh implosion needs eos.name = \"ideal_gas\"");
     const double L = s.config.real("problem.radius");
     const double rho0 = s.config.real("problem.density");
@@ -109,10 +109,10 @@ struct NohImplosion {
   template <int D>
   static Comparison compare(const Scene& s, const Particles<D>& p, const Domain<D>& domain,
                             double time) {
-    const analytic::Noh noh(D, s.gamma, s.config.real("problem.density"));
+    const analytic::Noh noh(D, s.eos.gamma, s.config.real("problem.density"));
     const double rho0 = s.config.real("problem.density");
     const double L = s.config.real("problem.radius");
-    const double compression = (s.gamma + 1.0) / (s.gamma - 1.0);
+    const double compression = (s.eos.gamma + 1.0) / (s.eos.gamma - 1.0);
     const double rho_post = rho0 * std::pow(compression, D);
     const double rho_pre = rho0 * std::pow(compression, D - 1);
     const double R = noh.shock_radius(time);
@@ -124,7 +124,7 @@ struct NohImplosion {
     // kernel support of the lattice h, over which the edge's missing
     // neighbours lower the SPH density (the edge is compressed, so its own h
     // is smaller).
-    const double support = Kernel::from_name(s.kernel_name, D).support();
+    const double support = s.kernel.support();
     const double r_valid = L - time - support * s.eta / s.resolution;
     const double r_hi = std::min(1.5 * R, r_valid);
     const double nan = std::nan("");
@@ -183,17 +183,17 @@ struct NohImplosion {
   }
 
   static ExactProfile profile(const Scene& s, double time, int samples) {
-    const analytic::Noh noh(s.dimension, s.gamma, s.config.real("problem.density"));
+    const analytic::Noh noh(s.dimension, s.eos.gamma, s.config.real("problem.density"));
     const double u0 = s.config.real("problem.internal_energy");
     const double edge = s.config.real("problem.radius") - time;  // the ballistic outer edge
     ExactProfile out{"r", {"density", "velocity", "pressure", "internal_energy"}, {}};
     for (int k = 0; k < samples && edge > 0.0; ++k) {
       const double r = edge * (k + 0.5) / samples;
       analytic::GasState e = noh.sample(r, time);
-      double u = e.density > 0 ? e.pressure / ((s.gamma - 1.0) * e.density) : 0.0;
+      double u = e.density > 0 ? e.pressure / ((s.eos.gamma - 1.0) * e.density) : 0.0;
       if (r > noh.shock_radius(time)) {  // the cold inflow carries its small u0
         u = u0;
-        e.pressure = (s.gamma - 1.0) * e.density * u0;
+        e.pressure = (s.eos.gamma - 1.0) * e.density * u0;
       }
       out.rows.push_back({r, e.density, e.velocity, e.pressure, u});
     }

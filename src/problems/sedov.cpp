@@ -54,18 +54,18 @@ struct Sedov {
 
   static analytic::SedovTaylor exact(const Scene& s, int dimension) {
     try {
-      return analytic::SedovTaylor(dimension, s.gamma, s.config.real("problem.energy"),
+      return analytic::SedovTaylor(dimension, s.eos.gamma, s.config.real("problem.energy"),
                                    s.config.real("problem.density"));
     } catch (const std::invalid_argument& e) {
       throw ConfigError(s.source +
-                        ": no Sedov-Taylor solution for eos.gamma = " + std::to_string(s.gamma) +
+                        ": no Sedov-Taylor solution for eos.gamma = " + std::to_string(s.eos.gamma) +
                         " in " + std::to_string(dimension) + "D (" + e.what() + ")");
     }
   }
 
   template <int D>
   static InitialState<D> generate(const Scene& s) {
-    if (s.eos != "ideal_gas")
+    if (s.eos.kind != EquationOfState::Kind::ideal_gas)
       throw ConfigError(s.source + ": the Sedov blast needs eos.name = \"ideal_gas\"");
     exact(s, D);  // rejects a gamma without a solution before the run
     const long per_axis = std::lround(s.resolution);
@@ -75,8 +75,7 @@ struct Sedov {
                         "per axis of the unit box)");
     const double rho0 = s.config.real("problem.density");
     const double energy = s.config.real("problem.energy");
-    const EquationOfState eos =
-        EquationOfState::from_name(s.eos, s.gamma, s.isothermal_sound_speed);
+    const EquationOfState eos = s.eos;
     const double u0 = eos.internal_energy(rho0, s.config.real("problem.pressure"));
     InitialState<D> out;
     out.domain.lower.setZero();
@@ -93,7 +92,7 @@ struct Sedov {
     p.smoothing_length.setConstant(s.eta * spacing);
     jitter_positions(p, out.domain, s.jitter, spacing, s.seed);
 
-    const Kernel kernel = Kernel::from_name(s.kernel_name, D);
+    const Kernel kernel = s.kernel;
     const double h_blast = s.config.real("problem.blast_smoothing") * s.eta * spacing;
     const Vec<D> centre = Vec<D>::Constant(0.5);
     ScalarArray weight(p.size());
@@ -117,7 +116,7 @@ struct Sedov {
     const analytic::SedovTaylor sedov = exact(s, D);
     const double rho0 = s.config.real("problem.density");
     const double R = time > 0 ? sedov.shock_radius(time) : 0.0;
-    const double rho_shock = rho0 * (s.gamma + 1.0) / (s.gamma - 1.0);
+    const double rho_shock = rho0 * (s.eos.gamma + 1.0) / (s.eos.gamma - 1.0);
     const Vec<D> centre = 0.5 * (domain.lower + domain.upper);
     const double r_max = 1.2 * R;
     Comparison c;
@@ -180,7 +179,7 @@ struct Sedov {
       // stays finite; left out (NaN, not drawn) where rho < 5% of rho0 so that
       // a plot's scale is set by the shell, not by the singularity.
       const double u =
-          e.density > 0.05 * rho0 ? e.pressure / ((s.gamma - 1.0) * e.density) : std::nan("");
+          e.density > 0.05 * rho0 ? e.pressure / ((s.eos.gamma - 1.0) * e.density) : std::nan("");
       out.rows.push_back({r, e.density, e.velocity, e.pressure, u});
     }
     return out;

@@ -107,7 +107,7 @@ TubeLayout layout(const Scene& s) {
   if (D > 1) {
     // Minimum image: the support of the thinnest state's h must fit in half
     // the periodic width of the tube.
-    const double support = Kernel::from_name(s.kernel_name, D).support();
+    const double support = s.kernel.support();
     double volume_thin = 1.0;
     for (int k = 0; k < D; ++k) volume_thin *= cell_thin[k];
     const double h_thin =
@@ -232,8 +232,7 @@ struct ShockTube {
   template <int D>
   static InitialState<D> generate(const Scene& s) {
     const TubeLayout t = layout<D>(s);
-    const EquationOfState eos =
-        EquationOfState::from_name(s.eos, s.gamma, s.isothermal_sound_speed);
+    const EquationOfState eos = s.eos;
     InitialState<D> out;
     out.domain.lower.setZero();
     out.domain.upper.setConstant(t.width);
@@ -280,10 +279,10 @@ struct ShockTube {
   template <int D>
   static Comparison compare(const Scene& s, const Particles<D>& p, const Domain<D>&, double time) {
     const TubeLayout t = layout<D>(s);
-    const analytic::RiemannSolver exact(t.left, t.right, s.gamma);
+    const analytic::RiemannSolver exact(t.left, t.right, s.eos.gamma);
     // Part of [0, L] that neither the tube's own waves leaving it nor the
     // mirror tube's waves have reached, less two kernel supports.
-    const double margin = 2.0 * Kernel::from_name(s.kernel_name, D).support() *
+    const double margin = 2.0 * s.kernel.support() *
                           (p.size() ? p.smoothing_length.maxCoeff() : 0.0);
     const double x0 = t.interface;
     const double mirror_left = -x0 - exact.leftmost_speed() * time;
@@ -296,12 +295,12 @@ struct ShockTube {
     // x = L, which then act as walls: keep out of what those waves reached.
     if (t.left.velocity != 0.0) {
       const analytic::RiemannSolver end({t.left.density, -t.left.velocity, t.left.pressure},
-                                        t.left, s.gamma);
+                                        t.left, s.eos.gamma);
       lo = std::max(lo, end.rightmost_speed() * time + margin);
     }
     if (t.right.velocity != 0.0) {
       const analytic::RiemannSolver end(t.right, {t.right.density, -t.right.velocity,
-                                                  t.right.pressure}, s.gamma);
+                                                  t.right.pressure}, s.eos.gamma);
       hi = std::min(hi, t.length + end.leftmost_speed() * time - margin);
     }
     double err[3] = {0, 0, 0}, scale[3] = {0, 0, 0};
@@ -323,7 +322,7 @@ struct ShockTube {
     std::ostringstream region;
     region << count << " particles with " << lo << " <= x <= " << hi;
     c.region = region.str();
-    if (time > 0) add_plateau_metrics(c, exact, p, x0, time, lo, hi, Kernel::from_name(s.kernel_name, D).support());
+    if (time > 0) add_plateau_metrics(c, exact, p, x0, time, lo, hi, s.kernel.support());
     const char* names[3] = {"density", "velocity", "pressure"};
     for (int q = 0; q < 3; ++q) {
       const double l1 = count ? err[q] / count : std::nan("");
@@ -338,13 +337,13 @@ struct ShockTube {
 
   static ExactProfile profile(const Scene& s, double time, int samples) {
     const TubeLayout t = layout<1>(s);
-    const analytic::RiemannSolver exact(t.left, t.right, s.gamma);
+    const analytic::RiemannSolver exact(t.left, t.right, s.eos.gamma);
     ExactProfile out{"x", {"density", "velocity", "pressure", "internal_energy"}, {}};
     for (int k = 0; k < samples; ++k) {
       const double x = t.length * (k + 0.5) / samples;
       const analytic::GasState e = time > 0 ? exact.sample((x - t.interface) / time)
                                             : (x < t.interface ? t.left : t.right);
-      const double u = e.density > 0 ? e.pressure / ((s.gamma - 1.0) * e.density) : 0.0;
+      const double u = e.density > 0 ? e.pressure / ((s.eos.gamma - 1.0) * e.density) : 0.0;
       out.rows.push_back({x, e.density, e.velocity, e.pressure, u});
     }
     return out;

@@ -34,8 +34,8 @@ struct SoundWave {
   }
 
   static double sound_speed(const Scene& s) {
-    if (s.eos == "isothermal") return s.isothermal_sound_speed;
-    return std::sqrt(s.gamma * s.config.real("problem.pressure") / s.config.real("problem.density"));
+    if (s.eos.kind == EquationOfState::Kind::isothermal) return s.eos.sound_speed;
+    return std::sqrt(s.eos.gamma * s.config.real("problem.pressure") / s.config.real("problem.density"));
   }
 
   // The wave's parameters, read once for set-up, comparison and profile.
@@ -63,7 +63,7 @@ struct SoundWave {
     Eigen::Matrix<int, D, 1> counts;
     counts.setConstant(static_cast<int>(per_axis));
     const VecArray<D> lattice = regular_lattice<D>(out.domain.lower, out.domain.upper, counts);
-    const EquationOfState eos = EquationOfState::from_name(s.eos, s.gamma, s.isothermal_sound_speed);
+    const EquationOfState eos = s.eos;
     Particles<D>& p = out.particles;
     p.resize(lattice.cols());
     const double mass = rho0 / static_cast<double>(lattice.cols());
@@ -77,7 +77,7 @@ struct SoundWave {
       const double phase = std::sin(k * p.position(0, i));
       const double rho = rho0 * (1.0 + A * phase);
       p.velocity(0, i) = c * A * phase;
-      const double P = s.eos == "isothermal" ? c * c * rho : P0 * std::pow(rho / rho0, s.gamma);
+      const double P = s.eos.kind == EquationOfState::Kind::isothermal ? c * c * rho : P0 * std::pow(rho / rho0, s.eos.gamma);
       p.internal_energy[i] = eos.internal_energy(rho, P);
       p.mass[i] = mass;
       p.id[i] = i;
@@ -143,7 +143,7 @@ struct UniformBox {
     out.domain.upper.setOnes();
     Eigen::Matrix<int, D, 1> counts;
     counts.setConstant(static_cast<int>(per_axis));
-    const EquationOfState eos = EquationOfState::from_name(s.eos, s.gamma, s.isothermal_sound_speed);
+    const EquationOfState eos = s.eos;
     const double rho = s.config.real("problem.density");
     Particles<D>& p = out.particles;
     const VecArray<D> lattice = regular_lattice<D>(out.domain.lower, out.domain.upper, counts);

@@ -22,6 +22,7 @@
 
 #include "sph/json.hpp"
 #include "sph/kernel.hpp"
+#include "sph/registry.hpp"
 
 namespace fs = std::filesystem;
 
@@ -228,7 +229,7 @@ TEST_F(Cli, BadArgumentsExitTwo) {
 TEST_F(Cli, KernelsPrintsEveryKernelAndDimension) {
   const Result r = run("kernels");
   ASSERT_EQ(r.status, 0) << r.err;
-  const auto names = sph::Kernel::names();
+  const auto names = sph::names_of(sph::kernel_entries());
   int rows = 0;
   std::istringstream lines(r.out);
   for (std::string line; std::getline(lines, line);) {
@@ -269,6 +270,25 @@ TEST_F(Cli, ListShowsSod) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(\n\s+sod\s+Sod shock tube)"))) << r.out;
   EXPECT_FALSE(contains(r.out, "(invalid"));
+}
+
+// `sph list` also shows what a scene can choose from, from the registry:
+// every component of every kind with its one-line description.
+TEST_F(Cli, ListShowsEveryRegisteredComponent) {
+  const Result r = run("list");
+  ASSERT_EQ(r.status, 0) << r.err;
+  auto expect_all = [&](const auto& entries) {
+    for (const auto& e : entries) {
+      ASSERT_FALSE(e.description.empty()) << e.name;
+      EXPECT_TRUE(contains(r.out, e.name)) << e.name << "\n" << r.out;
+      EXPECT_TRUE(contains(r.out, e.description)) << e.name << "\n" << r.out;
+    }
+  };
+  expect_all(sph::problem_generators());
+  expect_all(sph::kernel_entries());
+  expect_all(sph::integrator_entries());
+  expect_all(sph::equation_of_state_entries());
+  expect_all(sph::effect_entries());
 }
 
 TEST_F(Cli, DryRunPrintsTheResolvedSceneAndWritesNothing) {

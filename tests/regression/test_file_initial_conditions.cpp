@@ -164,7 +164,7 @@ TEST(FileInitialConditions, SwiftMakeIcLayoutRunsCloseToTheGenerator) {
   fs::create_directories(folder.path());
   const InitialState<1> state = generate_initial_state<1>(generated);
   const double swift_h_per_h =
-      2.0 * Kernel::from_name(generated.kernel_name, 1).standard_deviation();
+      2.0 * generated.kernel.standard_deviation();
   const fs::path file = folder.path() / "sodShock.hdf5";
   write_ic(file, swift_layout(state, swift_h_per_h));
   const InitialState<1> read = generate_initial_state<1>(from_file(generated, file, folder.path()));

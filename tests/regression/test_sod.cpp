@@ -99,7 +99,7 @@ TEST(SodRegression, ArkodeMatchesLeapfrogAndItsEnergyErrorFallsWithRtol) {
   double previous = 1.0;
   for (const char* rtol : {"1e-3", "1e-4", "1e-5"}) {
     const RunResult r = run_sod({"problem.resolution=200", "integrator.name=arkode",
-                                 std::string("integrator.rtol=") + rtol},
+                                 std::string("integrator.arkode.rtol=") + rtol},
                                 std::string("ark") + rtol);
     std::cout << "[sod arkode rtol " << rtol << "] L1 density " << metric(r, "L1_density")
               << ", energy error " << r.energy_error << "\n";

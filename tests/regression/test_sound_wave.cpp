@@ -6,6 +6,7 @@
 #include <set>
 
 #include "../support/scene_runner.hpp"
+#include "sph/registry.hpp"
 #include "sph/problems.hpp"
 
 namespace {

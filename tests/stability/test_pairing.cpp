@@ -18,6 +18,7 @@
 
 #include "sph/integrate.hpp"
 #include "sph/problems.hpp"
+#include "sph/solver.hpp"
 #include "sph/scene.hpp"
 
 namespace {
@@ -65,17 +66,15 @@ Pairing evolve(const std::string& kernel, double eta) {
   const Scene s = box_scene(kernel, eta);
   InitialState<2> state = generate_initial_state<2>(s);
   Particles<2>& p = state.particles;
-  RightHandSide<2> rhs(state.domain, Kernel::from_name(s.kernel_name, 2),
-                       DensitySettings{s.eta, s.h_tolerance, static_cast<int>(s.h_max_iterations)},
-                       EquationOfState::from_name(s.eos, s.gamma, s.isothermal_sound_speed),
-                       s.effects);
-  Leapfrog<2> leapfrog(rhs, TimeStepSettings{s.cfl, s.force_factor});
+  Solver<2> solver(s, state.domain);  // the scene's leapfrog, as a run builds it
+  RightHandSide<2>& rhs = solver.rhs();
+  Integrator<2>& leapfrog = solver.integrator();
   const double spacing = 1.0 / kResolution;
   Pairing out;
   out.initial = min_pair_distance(p, state.domain) / spacing;
   leapfrog.initialise(p, 0.0);
-  const Totals start = compute_totals(p, s.effects);
-  const double sound_speed = std::sqrt(s.gamma * 1.0 / 1.0);
+  const Totals start = compute_totals(p, rhs.effects());
+  const double sound_speed = std::sqrt(s.eos.gamma * 1.0 / 1.0);
   const double t_end = 3.0 / sound_speed;  // three crossings of the unit box
   double t = 0.0;
   out.steps = 0;
@@ -85,7 +84,7 @@ Pairing evolve(const std::string& kernel, double eta) {
     rhs.check_state(p, t, out.steps);
   }
   out.final = min_pair_distance(p, state.domain) / spacing;
-  out.energy_error = std::abs(compute_totals(p, s.effects).total_energy() - start.total_energy()) /
+  out.energy_error = std::abs(compute_totals(p, rhs.effects()).total_energy() - start.total_energy()) /
                      start.total_energy();
   return out;
 }

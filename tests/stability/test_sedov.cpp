@@ -25,6 +25,7 @@
 
 #include "sph/analytic.hpp"
 #include "sph/right_hand_side.hpp"
+#include "sph/timestep.hpp"
 #include "stability_support.hpp"
 
 namespace {
@@ -114,18 +115,13 @@ TEST(StabilitySedov, MostParticlesCouldTakeMuchLongerSteps) {
   for (std::size_t k = 1; k < 3; ++k) {
     const Snapshot<2> snap = read_snapshot<2>(c.run.snapshots[k]);
     const Particles<2>& p = snap.particles;
-    Eigen::ArrayXd dt(p.size());
-    for (Eigen::Index i = 0; i < p.size(); ++i) {
-      const double h = p.smoothing_length[i];
-      const double a = p.acceleration.col(i).norm();
-      dt[i] = std::min(c.scene.cfl * h / p.signal_velocity[i],
-                       a > 0 ? c.scene.force_factor * std::sqrt(h / a) : 1e300);
-    }
-    const double global = dt.minCoeff();
+    // Each particle's own step, from the time-step module.
+    const Eigen::ArrayXd dt = particle_time_steps(p, c.scene.time_steps).array();
+    const double global = global_time_step(p, c.scene.time_steps);
     const double fraction = (dt > 4.0 * global).cast<double>().mean();
     // The same among the particles the shock has reached (r < R): not only
     // the cold ambient gas could step longer.
-    const double R = analytic::SedovTaylor(2, c.scene.gamma, 1.0, 1.0).shock_radius(snap.info.time);
+    const double R = analytic::SedovTaylor(2, c.scene.eos.gamma, 1.0, 1.0).shock_radius(snap.info.time);
     long inside = 0, inside_long = 0;
     double inside_max = 0.0;
     for (Eigen::Index i = 0; i < p.size(); ++i) {

@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "sph/arkode.hpp"
+#include "sph/solver.hpp"
 #include "sph/integrate.hpp"
 #include "sph/problems.hpp"
 #include "sph/scene.hpp"
@@ -70,20 +71,19 @@ sph::Scene wave_scene(int dimension, int resolution, const std::string& extra = 
   return sph::load_scene_text(text, "arkode_test", "<test_arkode>");
 }
 
-// The state and right-hand side of a scene, built as src/simulation.cpp does.
+// The state of a scene and the solver the scene names (solver.hpp, as a run
+// builds it).
 template <int D>
 struct Problem {
   explicit Problem(sph::Scene s)
       : scene(std::move(s)),
         state(sph::generate_initial_state<D>(scene)),
-        rhs(state.domain, sph::Kernel::from_name(scene.kernel_name, D),
-            sph::DensitySettings{scene.eta, scene.h_tolerance,
-                                 static_cast<int>(scene.h_max_iterations)},
-            sph::EquationOfState::from_name(scene.eos, scene.gamma, scene.isothermal_sound_speed),
-            scene.effects) {}
+        solver(scene, state.domain),
+        rhs(solver.rhs()) {}
   sph::Scene scene;
   sph::InitialState<D> state;
-  sph::RightHandSide<D> rhs;
+  sph::Solver<D> solver;
+  sph::RightHandSide<D>& rhs;
 };
 
 // Integrates a copy of the initial state to `t_end` and returns it.
@@ -215,7 +215,7 @@ TEST_F(ArkodeStepping, HitsOutputTimesAndKeepsTheCflBound) {
   double t = 0.0;
   for (const double t_stop : {0.013, 0.05, 0.1}) {
     while (t < t_stop) {
-      const double cfl_step = problem.rhs.time_step(p, settings.steps);
+      const double cfl_step = sph::global_time_step(p, settings.steps);
       const double before = t;
       t = arkode.step(p, t, t_stop);
       ASSERT_LE(t, t_stop);
@@ -261,11 +261,11 @@ TEST_F(ArkodeStepping, PeriodicWrapOnlyInTheParticles) {
   Particles<1>& p = problem.state.particles;
   p.velocity.setOnes();
   const sph::VecArray<1> start = p.position;
-  auto integrator = sph::make_integrator<1>(scene, problem.rhs);
-  integrator->initialise(p, 0.0);
+  auto& integrator = problem.solver.integrator();
+  integrator.initialise(p, 0.0);
   const sph::ScalarArray density = p.density;  // the lattice's, translated unchanged
   double t = 0.0;
-  while (t < 1.3) t = integrator->step(p, t, 1.3);
+  while (t < 1.3) t = integrator.step(p, t, 1.3);
   for (Eigen::Index i = 0; i < p.size(); ++i) {
     EXPECT_GE(p.position(0, i), 0.0);
     EXPECT_LT(p.position(0, i), 1.0);
@@ -285,11 +285,11 @@ TEST_F(ArkodeStepping, FirstStepFromABlastIsNotACollapse) {
       "[integrator]\nname = \"arkode\"\n",
       "blast", "<test_arkode>");
   Problem<1> problem(scene);
-  auto integrator = sph::make_integrator<1>(scene, problem.rhs);
+  auto& integrator = problem.solver.integrator();
   Particles<1>& p = problem.state.particles;
-  integrator->initialise(p, 0.0);
-  const double cfl_step = problem.rhs.time_step(p, {scene.cfl, scene.force_factor});
-  const double t = integrator->step(p, 0.0, 0.01);
+  integrator.initialise(p, 0.0);
+  const double cfl_step = sph::global_time_step(p, scene.time_steps);
+  const double t = integrator.step(p, 0.0, 0.01);
   EXPECT_LE(t, cfl_step * (1 + 1e-12));
   EXPECT_GT(t, 1e-3 * cfl_step);
   EXPECT_GT(t, scene.dt_floor);
@@ -329,7 +329,8 @@ TEST_F(ArkodeStepping, RestartFromASnapshotThroughTheDriver) {
   fs::remove_all(root);
   const sph::Scene scene = wave_scene(
       1, 32,
-      "[output]\nevery = 0.05\n[integrator]\nname = \"arkode\"\nrtol = 1e-8\natol = 1e-10\n");
+      "[output]\nevery = 0.05\n[integrator]\nname = \"arkode\"\n[integrator.arkode]\nrtol = 1e-8\n"
+      "atol = 1e-10\n");
   sph::RunOptions whole;
   whole.out_dir = root / "whole";
   whole.quiet = true;
@@ -361,7 +362,7 @@ template <int D>
 void expect_agreement_with_leapfrog(int resolution, double t_end) {
   const sph::Scene scene = wave_scene(D, resolution);
   Problem<D> lf_problem(scene);
-  sph::Leapfrog<D> leapfrog(lf_problem.rhs, {scene.cfl, scene.force_factor}, 1e-4);
+  sph::Leapfrog<D> leapfrog(lf_problem.rhs, scene.time_steps, 1e-4);
   const Particles<D> lf = integrate(lf_problem, leapfrog, t_end);
 
   Problem<D> ark_problem(scene);
@@ -396,22 +397,22 @@ TEST_F(ArkodeLeapfrog, AgreeOnASoundWave2D) {
 // Failures.
 
 TEST_F(ArkodeFailure, TooFewMaxStepsNamesArkTooMuchWork) {
-  const sph::Scene scene = wave_scene(1, 32, "[integrator]\nname = \"arkode\"\nmax_steps = 2\n");
+  const sph::Scene scene = wave_scene(1, 32, "[integrator]\nname = \"arkode\"\n[integrator.arkode]\nmax_steps = 2\n");
   Problem<1> problem(scene);
-  auto integrator = sph::make_integrator<1>(scene, problem.rhs);
+  auto& integrator = problem.solver.integrator();
   Particles<1>& p = problem.state.particles;
-  integrator->initialise(p, 0.0);
+  integrator.initialise(p, 0.0);
   double t = 0.0;
   try {
-    while (t < 0.1) t = integrator->step(p, t, 0.1);
+    while (t < 0.1) t = integrator.step(p, t, 0.1);
     FAIL() << "reached t = " << t << " in 2 steps";
   } catch (const sph::StateError& e) {
     const std::string what = e.what();
     EXPECT_NE(what.find("ARK_TOO_MUCH_WORK"), std::string::npos) << what;
-    EXPECT_NE(what.find("integrator.max_steps"), std::string::npos) << what;
+    EXPECT_NE(what.find("integrator.arkode.max_steps"), std::string::npos) << what;
   }
   // Two steps were taken, and the particles still hold the last good state.
-  EXPECT_EQ(counter(integrator->counters(), "steps"), 2);
+  EXPECT_EQ(counter(integrator.counters(), "steps"), 2);
   Particles<1> fresh = p;
   problem.rhs.evaluate(fresh);
   EXPECT_LT((fresh.density - p.density).cwiseAbs().maxCoeff(), 1e-10);
@@ -458,13 +459,14 @@ TEST_F(ArkodeFailure, RightHandSideExceptionIsRethrown) {
 TEST_F(ArkodeConfig, FactoryBuildsEveryMethodTheSchemaAccepts) {
   for (const sph::ArkodeMethod& method : sph::arkode_methods()) {
     const sph::Scene scene =
-        wave_scene(1, 8, "[integrator]\nname = \"arkode\"\nmethod = \"" + method.name + "\"\n");
+        wave_scene(1, 8, "[integrator]\nname = \"arkode\"\n[integrator.arkode]\nmethod = \"" +
+                               method.name + "\"\n");
     Problem<1> problem(scene);
-    auto integrator = sph::make_integrator<1>(scene, problem.rhs);
-    EXPECT_NE(dynamic_cast<Arkode<1>*>(integrator.get()), nullptr) << method.name;
+    auto& integrator = problem.solver.integrator();
+    EXPECT_NE(dynamic_cast<Arkode<1>*>(&integrator), nullptr) << method.name;
     Particles<1>& p = problem.state.particles;
-    integrator->initialise(p, 0.0);
-    const double t = integrator->step(p, 0.0, 0.01);
+    integrator.initialise(p, 0.0);
+    const double t = integrator.step(p, 0.0, 0.01);
     EXPECT_GT(t, 0.0);
     EXPECT_LE(t, 0.01);
   }
@@ -480,11 +482,35 @@ void expect_config_error(const std::string& integrator_table, const std::string&
 }
 
 TEST_F(ArkodeConfig, BadValuesAreConfigErrorsNamingTheKey) {
-  expect_config_error("rtol = 0.0\n", "integrator.rtol");
-  expect_config_error("rtol = -1e-4\n", "integrator.rtol");
-  expect_config_error("atol = -1e-8\n", "integrator.atol");
-  expect_config_error("method = \"runge_kutta_4\"\n", "integrator.method");
-  expect_config_error("max_steps = 0\n", "integrator.max_steps");
+  expect_config_error("[integrator.arkode]\nrtol = 0.0\n", "'integrator.arkode.rtol'");
+  expect_config_error("[integrator.arkode]\nrtol = -1e-4\n", "'integrator.arkode.rtol'");
+  expect_config_error("[integrator.arkode]\natol = -1e-8\n", "'integrator.arkode.atol'");
+  expect_config_error("[integrator.arkode]\nmethod = \"runge_kutta_4\"\n",
+                      "'integrator.arkode.method'");
+  expect_config_error("[integrator.arkode]\nmax_steps = 0\n", "'integrator.arkode.max_steps'");
+}
+
+// ARKODE's keys were once integrator.method, rtol, atol and max_steps: a
+// scene that still says so is told where they went.
+TEST_F(ArkodeConfig, TheOldKeysNameTheirNewPlace) {
+  for (const char* key : {"method = \"dormand_prince_5\"", "rtol = 1e-5", "atol = 1e-9",
+                          "max_steps = 10"}) {
+    const std::string name = std::string(key).substr(0, std::string(key).find(' '));
+    expect_config_error(std::string(key) + "\n", "'integrator.arkode." + name + "'");
+  }
+}
+
+// The rule for effects covers integrators: ARKODE's table with leapfrog is
+// an error, not silently ignored.
+TEST_F(ArkodeConfig, ItsTableWithoutItIsAnError) {
+  try {
+    wave_scene(1, 8, "[integrator]\nname = \"leapfrog\"\n[integrator.arkode]\nrtol = 1e-6\n");
+    ADD_FAILURE() << "accepted [integrator.arkode] with leapfrog";
+  } catch (const sph::ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("[integrator.arkode]"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("integrator.name = \"leapfrog\""), std::string::npos)
+        << e.what();
+  }
 }
 
 TEST_F(ArkodeConfig, DirectSettingsAreChecked) {

@@ -38,6 +38,7 @@
 #include "sph/domain.hpp"
 #include "sph/kernel.hpp"
 #include "sph/neighbours.hpp"
+#include "../support/reference_neighbours.hpp"
 #include "sph/particles.hpp"
 #include "sph/problems.hpp"
 
@@ -609,7 +610,6 @@ TEST(DensityThreads, OneAndTwoThreadsBitwiseIdentical) {
   EXPECT_EQ(std::memcmp(one.omega.data(), two.omega.data(), bytes), 0);
   EXPECT_EQ(s1.iterations, s2.iterations);
   EXPECT_EQ(s1.kernel_evaluations, s2.kernel_evaluations);
-  EXPECT_EQ(s1.cell_rebuilds, s2.cell_rebuilds);
 }
 
 }  // namespace

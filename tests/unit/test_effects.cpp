@@ -34,10 +34,10 @@ Particles<2> lattice_gas(int cells, Domain<2>& domain, Velocity velocity) {
 
 EffectSettings cullen_dehnen() {
   EffectSettings e;
-  e.viscosity = true;
-  e.viscosity_settings.switch_kind = ViscositySwitch::cullen_dehnen;
-  e.viscosity_settings.alpha_min = 0.0;
-  e.viscosity_settings.alpha_max = 1.0;
+  e.viscosity = ViscositySettings{};
+  e.viscosity->switch_kind = ViscositySwitch::cullen_dehnen;
+  e.viscosity->alpha_min = 0.0;
+  e.viscosity->alpha_max = 1.0;
   return e;
 }
 
@@ -83,12 +83,12 @@ TEST(CullenDehnenSwitch, JumpsToTheLocalValueThenDecaysWithItsTimeScale) {
   p.alpha.setZero(1);
   p.velocity_divergence_previous.setZero(1);
   p.velocity_divergence.setConstant(1, -30.0);
-  const EffectSettings e = cullen_dehnen();
+  const ArtificialViscosity<1> viscosity(*cullen_dehnen().viscosity);
   const double dt = 0.01, A = 30.0 / dt, h2A = 0.01 * A;
-  advance_effect_switches(p, e, dt);
+  viscosity.advance(p, dt);
   const double alpha_loc = h2A / (4.0 + h2A);
   EXPECT_DOUBLE_EQ(p.alpha[0], alpha_loc);
-  advance_effect_switches(p, e, dt);  // ∇·v unchanged: no source
+  viscosity.advance(p, dt);  // ∇·v unchanged: no source
   EXPECT_NEAR(p.alpha[0], alpha_loc * std::exp(-dt * 0.1 * 2.0 / 0.1), 1e-15);
   EXPECT_DOUBLE_EQ(p.velocity_divergence_previous[0], -30.0);
 }
@@ -107,27 +107,28 @@ TEST(ConductivitySwitch, GrowsAtAJumpInEnergyOnlyAndIsHeldDownInShocks) {
     p.id[i] = i;
   }
   EffectSettings e;
-  e.conductivity = true;
-  e.conductivity_settings.switch_kind = ConductivitySwitch::price_2008;
-  e.conductivity_settings.alpha_u_min = 0.0;
+  e.conductivity = ConductivitySettings{};
+  e.conductivity->switch_kind = ConductivitySwitch::price_2008;
+  e.conductivity->alpha_u_min = 0.0;
   RightHandSide<1> rhs(domain, Kernel::from_name("cubic_spline", 1), DensitySettings{},
                        EquationOfState{}, e);
   rhs.evaluate(p);
   EXPECT_EQ(p.alpha_u.maxCoeff(), 0.0);  // every particle starts at the floor
-  rhs.end_of_step(p, 1e-3);
+  rhs.advance_effects(p, 1e-3);
   EXPECT_GT(p.alpha_u[99], 0.01);   // next to the jump (and at the periodic one)
   EXPECT_GT(p.alpha_u[100], 0.01);
   EXPECT_EQ(p.alpha_u[50], 0.0);    // uniform u: no source
   EXPECT_EQ(p.alpha_u[150], 0.0);
 
   // Where the viscosity switch is fully on, conduction is held to zero.
-  ScalarArray effective;
   EffectSettings both = e;
-  both.viscosity = true;
-  both.viscosity_settings.switch_kind = ViscositySwitch::cullen_dehnen;
-  p.alpha.setConstant(p.size(), both.viscosity_settings.alpha_max);
+  both.viscosity = ViscositySettings{};
+  both.viscosity->switch_kind = ViscositySwitch::cullen_dehnen;
+  p.alpha.setConstant(p.size(), both.viscosity->alpha_max);
   p.alpha[100] = 0.0;
-  effective_conductivity(p, both, effective);
+  EffectSet<1> effects(both);
+  const auto terms = effects.conductivity->pair_terms(p, effects);
+  const double* effective = std::get<SwitchedConductivityPairTerm>(terms).alpha_u;
   EXPECT_EQ(effective[99], 0.0);
   EXPECT_EQ(effective[100], p.alpha_u[100]);
 }
@@ -144,8 +145,8 @@ TEST(SwitchedDissipation, ConservesMomentumAndEnergyInThePairLoop) {
     p.position(0, i) += 0.01 * std::sin(13.0 * p.position(1, i));
   }
   EffectSettings e = cullen_dehnen();
-  e.conductivity = true;
-  e.conductivity_settings.switch_kind = ConductivitySwitch::price_2008;
+  e.conductivity = ConductivitySettings{};
+  e.conductivity->switch_kind = ConductivitySwitch::price_2008;
   RightHandSide<2> rhs(domain, Kernel::from_name("cubic_spline", 2), DensitySettings{},
                        EquationOfState{}, e);
   rhs.evaluate(p);

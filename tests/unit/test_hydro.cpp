@@ -43,12 +43,10 @@ Particles<D> disordered_gas(int per_axis, Domain<D>& domain, unsigned seed) {
 
 EffectSettings all_pair_effects(bool balsara, bool switch_on) {
   EffectSettings e;
-  e.viscosity = true;
-  e.conductivity = true;
-  e.viscosity_settings.balsara = balsara;
-  e.viscosity_settings.switch_kind =
-      switch_on ? ViscositySwitch::morris_monaghan : ViscositySwitch::none;
-  e.enabled = {"artificial_viscosity", "artificial_conductivity"};
+  e.viscosity = ViscositySettings{};
+  e.conductivity = ConductivitySettings{};
+  e.viscosity->balsara = balsara;
+  e.viscosity->switch_kind = switch_on ? ViscositySwitch::morris_monaghan : ViscositySwitch::none;
   return e;
 }
 
@@ -151,8 +149,7 @@ TEST(HydroEffects, GravityIsAUniformBodyAcceleration) {
   Particles<2> p = disordered_gas<2>(12, domain, 3);
   EffectSettings plain;
   EffectSettings gravity;
-  gravity.gravity = true;
-  gravity.gravity_acceleration = {0.25, -1.5, 0.0};
+  gravity.gravity = GravitySettings{{0.25, -1.5, 0.0}};
   RightHandSide<2> without(domain, Kernel::from_name("cubic_spline", 2), DensitySettings{},
                            EquationOfState{}, plain);
   RightHandSide<2> with(domain, Kernel::from_name("cubic_spline", 2), DensitySettings{},
@@ -192,7 +189,7 @@ TEST(HydroEffects, ViscosityHeatsAConvergingFlowAndConductivityCoolsHotSpots) {
     p.internal_energy[i] = 1.0;
   }
   EffectSettings visc;
-  visc.viscosity = true;
+  visc.viscosity = ViscositySettings{};
   Particles<1> q = p;
   RightHandSide<1> pressure_only(domain, Kernel::from_name("cubic_spline", 1), DensitySettings{},
                                  EquationOfState{}, EffectSettings{});
@@ -210,7 +207,7 @@ TEST(HydroEffects, ViscosityHeatsAConvergingFlowAndConductivityCoolsHotSpots) {
   r.internal_energy.setConstant(1.0);
   r.internal_energy[32] = 5.0;
   EffectSettings cond;
-  cond.conductivity = true;
+  cond.conductivity = ConductivitySettings{};
   RightHandSide<1> conducting(domain, Kernel::from_name("cubic_spline", 1), DensitySettings{},
                               EquationOfState{}, cond);
   Particles<1> s = r;

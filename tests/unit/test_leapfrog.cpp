@@ -30,9 +30,9 @@ gamma = 1.4
 
 template <int D>
 RightHandSide<D> make_rhs(const Scene& s, const Domain<D>& domain, double h_tolerance = 1e-12) {
-  return RightHandSide<D>(domain, Kernel::from_name(s.kernel_name, D),
+  return RightHandSide<D>(domain, s.kernel,
                           DensitySettings{s.eta, h_tolerance, 100},
-                          EquationOfState::from_name(s.eos, s.gamma, s.isothermal_sound_speed),
+                          s.eos,
                           s.effects);
 }
 

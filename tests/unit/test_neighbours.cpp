@@ -28,6 +28,7 @@
 
 #include "sph/domain.hpp"
 #include "sph/neighbours.hpp"
+#include "../support/reference_neighbours.hpp"
 #include "sph/particles.hpp"
 #include "sph/problems.hpp"
 

@@ -53,15 +53,15 @@ TEST(Scene, SodLoadsWithItsValuesAndDefaults) {
   EXPECT_EQ(s.generator, "shock_tube");
   EXPECT_EQ(s.dimension, 1);
   EXPECT_DOUBLE_EQ(s.resolution, 400.0);
-  EXPECT_DOUBLE_EQ(s.gamma, 1.4);
+  EXPECT_DOUBLE_EQ(s.eos.gamma, 1.4);
   EXPECT_DOUBLE_EQ(s.t_end, 0.2);
-  EXPECT_EQ(s.kernel_name, "cubic_spline");
+  EXPECT_EQ(s.kernel.name(), "cubic_spline");
   EXPECT_DOUBLE_EQ(s.h_tolerance, 1e-6);  // a default: sod.toml has no [density]
   EXPECT_EQ(s.h_max_iterations, 50);
   EXPECT_TRUE(s.effects.viscosity);
   EXPECT_TRUE(s.effects.conductivity);
   EXPECT_FALSE(s.effects.gravity);
-  EXPECT_DOUBLE_EQ(s.effects.viscosity_settings.beta, 2.0);
+  EXPECT_DOUBLE_EQ(s.effects.viscosity->beta, 2.0);
   ASSERT_EQ(s.output_times.size(), 4u);
   EXPECT_DOUBLE_EQ(s.output_times.front(), 0.05);
   EXPECT_DOUBLE_EQ(s.output_times.back(), 0.2);
@@ -156,8 +156,8 @@ TEST(SceneEffects, NoEffectsByDefaultAndNoEffectParameters) {
 TEST(SceneEffects, EnabledEffectGetsItsDefaults) {
   const Scene s = load(kTube + "[effects]\nenabled = [\"artificial_viscosity\"]\n");
   EXPECT_TRUE(s.effects.viscosity);
-  EXPECT_DOUBLE_EQ(s.effects.viscosity_settings.alpha, 1.0);
-  EXPECT_DOUBLE_EQ(s.effects.viscosity_settings.beta, 2.0);
+  EXPECT_DOUBLE_EQ(s.effects.viscosity->alpha, 1.0);
+  EXPECT_DOUBLE_EQ(s.effects.viscosity->beta, 2.0);
   EXPECT_TRUE(contains(s.config.to_toml(), "[effects.artificial_viscosity]\nalpha = 1.0\n"));
 }
 
@@ -225,7 +225,7 @@ TEST(SceneOverrides, TypeCheckedAndNamingTheKey) {
 
 TEST(SceneOverrides, BareStringAndNumbersAndGivenMarks) {
   const Scene s = load(kTube, {"kernel.name=quintic_spline", "time.end=0.1", "kernel.eta=1.5"});
-  EXPECT_EQ(s.kernel_name, "quintic_spline");
+  EXPECT_EQ(s.kernel.name(), "quintic_spline");
   EXPECT_DOUBLE_EQ(s.t_end, 0.1);
   EXPECT_DOUBLE_EQ(s.eta, 1.5);
   EXPECT_TRUE(s.config.given("time.end"));
@@ -248,8 +248,8 @@ TEST(SceneOverrides, EnablingAnEffectBringsItsParameters) {
                                "effects.artificial_viscosity.alpha=0.5"});
   EXPECT_TRUE(s.effects.viscosity);
   EXPECT_FALSE(s.effects.conductivity);
-  EXPECT_DOUBLE_EQ(s.effects.viscosity_settings.alpha, 0.5);
-  EXPECT_DOUBLE_EQ(s.effects.viscosity_settings.beta, 2.0);
+  EXPECT_DOUBLE_EQ(s.effects.viscosity->alpha, 0.5);
+  EXPECT_DOUBLE_EQ(s.effects.viscosity->beta, 2.0);
 }
 
 TEST(SceneOverrides, EffectParameterNeedsTheEffectEnabled) {

@@ -1,46 +1,14 @@
-// Every problem generator, listed by name. Adding a problem: write
-// src/problems/NAME.cpp with a struct as in shock_tube.cpp, declare its
-// factory below and add one line to the list.
+// What every problem shares: building the initial state and comparing with
+// the exact solution through the registry's generator, and lattice helpers.
+// The generators themselves are listed in src/registry.cpp.
 #include <algorithm>
 #include <cmath>
 
 #include "sph/problems.hpp"
+#include "sph/registry.hpp"
 #include "sph/scene.hpp"
 
 namespace sph {
-
-ProblemGenerator shock_tube_generator();
-ProblemGenerator sound_wave_generator();
-ProblemGenerator uniform_box_generator();
-ProblemGenerator sedov_generator();
-ProblemGenerator noh_generator();
-ProblemGenerator file_generator();
-
-const std::vector<ProblemGenerator>& problem_generators() {
-  static const std::vector<ProblemGenerator> generators{
-      shock_tube_generator(),
-      sound_wave_generator(),
-      uniform_box_generator(),
-      sedov_generator(),
-      noh_generator(),
-      file_generator(),
-  };
-  return generators;
-}
-
-std::vector<std::string> problem_generator_names() {
-  std::vector<std::string> names;
-  for (const auto& g : problem_generators()) names.push_back(g.name);
-  return names;
-}
-
-const ProblemGenerator& find_generator(const std::string& name) {
-  for (const auto& g : problem_generators())
-    if (g.name == name) return g;
-  std::string known;
-  for (const auto& g : problem_generators()) known += (known.empty() ? "" : ", ") + g.name;
-  throw ConfigError("unknown problem generator '" + name + "'; known: " + known);
-}
 
 double lattice_points(double per_axis, int dimension) {
   return std::pow(per_axis, dimension);
