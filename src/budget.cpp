@@ -58,7 +58,7 @@ double machine_memory_bytes() {
 
 Budget estimate_budget(const Scene& scene, double snapshots) {
   Budget b;
-  b.particles = find_generator(scene.generator).particle_estimate(scene);
+  b.particles = scene.problem->particle_estimate(scene);
   b.memory_bytes =
       kBaseBytes + b.particles * leapfrog_bytes_per_particle(scene.dimension) *
                        (scene.integrator ? scene.integrator->memory_factor : 1.0);

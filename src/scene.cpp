@@ -229,6 +229,7 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
   s.config = Config(document, schema, source);
   const Config& c = s.config;
   s.generator = c.string("problem.generator");
+  s.problem = &find_generator(s.generator);
   s.dimension = static_cast<int>(c.integer("problem.dimension"));
   s.resolution = c.real("problem.resolution");
   s.jitter = c.real("problem.jitter");
@@ -247,8 +248,9 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
   s.integrator = &find_component(integrator_entries(), c.string("integrator.name"), "integrator");
   s.time_steps = {c.real("integrator.cfl"), c.real("integrator.force_factor")};
   s.fixed_dt = c.real("integrator.fixed_dt");
-  s.eos = EquationOfState::from_name(c.string("eos.name"), c.real("eos.gamma"),
-                                     c.real("eos.sound_speed"));
+  s.eos = {find_component(equation_of_state_entries(), c.string("eos.name"), "equation of state")
+               .kind,
+           c.real("eos.gamma"), c.real("eos.sound_speed")};
   s.effects.enabled = c.string_list("effects.enabled");
   for (const auto& entry : effect_entries())
     if (std::find(s.effects.enabled.begin(), s.effects.enabled.end(), entry.name) !=

@@ -287,7 +287,7 @@ SnapshotComparison compare_impl(const fs::path& path, std::optional<fs::path> pr
   out.comparison = compare_with_exact<D>(scene, p, snap.domain, snap.info.time);
 
   if (profile_csv) {
-    const ProblemGenerator& g = find_generator(scene.generator);
+    const ProblemGenerator& g = *scene.problem;
     if (!g.profile)
       throw ConfigError("problem '" + scene.generator + "' has no exact solution to sample");
     const ExactProfile profile = g.profile(scene, snap.info.time, samples);

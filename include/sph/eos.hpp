@@ -15,13 +15,6 @@ struct EquationOfState {
   double gamma = 5.0 / 3.0;        // ideal gas: P = (gamma - 1) rho u
   double sound_speed = 1.0;        // isothermal: P = c² rho
 
-  static EquationOfState from_name(const std::string& name, double gamma, double sound_speed) {
-    if (name == "ideal_gas") return {Kind::ideal_gas, gamma, sound_speed};
-    if (name == "isothermal") return {Kind::isothermal, gamma, sound_speed};
-    throw std::invalid_argument("unknown equation of state '" + name +
-                                "'; known: ideal_gas, isothermal");
-  }
-
   // Internal energy that gives pressure P at density rho (for set-ups).
   double internal_energy(double rho, double P) const {
     return kind == Kind::ideal_gas ? P / ((gamma - 1.0) * rho) : sound_speed * sound_speed;

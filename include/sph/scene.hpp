@@ -23,13 +23,15 @@
 namespace sph {
 
 struct IntegratorEntry;
+struct ProblemGenerator;
 
 struct Scene {
   std::string name;  // file stem, e.g. "sod"
   std::string source;  // file path or "<snapshot>"
   Config config;
 
-  std::string generator;
+  std::string generator;                      // its name, for messages
+  const ProblemGenerator* problem = nullptr;  // the registry's entry, set by resolve
   int dimension = 1;
   double resolution = 100.0;
   double jitter = 0.0;

@@ -59,17 +59,28 @@ struct NohImplosion {
     };
   }
 
+  // Its problem.* keys, read once.
+  struct Parameters {
+    double density, internal_energy, radius, wall_exclusion;
+    explicit Parameters(const Scene& s)
+        : density(s.config.real("problem.density")),
+          internal_energy(s.config.real("problem.internal_energy")),
+          radius(s.config.real("problem.radius")),
+          wall_exclusion(s.config.real("problem.wall_exclusion")) {}
+  };
+
   // The whole lattice across the box; only the ball r < L is kept.
   static double particle_estimate(const Scene& s) {
-    return lattice_points(2.0 * s.config.real("problem.radius") * s.resolution, s.dimension);
+    return lattice_points(2.0 * Parameters(s).radius * s.resolution, s.dimension);
   }
 
   template <int D>
   static InitialState<D> generate(const Scene& s) {
     if (s.eos.kind != EquationOfState::Kind::ideal_gas)
       throw ConfigError(s.source + ": the Noh implosion needs eos.name = \"ideal_gas\"");
-    const double L = s.config.real("problem.radius");
-    const double rho0 = s.config.real("problem.density");
+    const Parameters q(s);
+    const double L = q.radius;
+    const double rho0 = q.density;
     const double cells = 2.0 * L * s.resolution;
     const long per_axis = std::lround(cells);
     if (std::abs(per_axis - cells) > 1e-6 * std::max(1.0, cells) || per_axis < 8)
@@ -95,7 +106,7 @@ struct NohImplosion {
       p.id[i] = i;
     }
     p.mass.setConstant(rho0 * std::pow(spacing, D));
-    p.internal_energy.setConstant(s.config.real("problem.internal_energy"));
+    p.internal_energy.setConstant(q.internal_energy);
     p.smoothing_length.setConstant(s.eta * spacing);
     jitter_positions(p, out.domain, s.jitter, spacing, s.seed);
     for (Eigen::Index i = 0; i < p.size(); ++i) {
@@ -109,16 +120,17 @@ struct NohImplosion {
   template <int D>
   static Comparison compare(const Scene& s, const Particles<D>& p, const Domain<D>& domain,
                             double time) {
-    const analytic::Noh noh(D, s.eos.gamma, s.config.real("problem.density"));
-    const double rho0 = s.config.real("problem.density");
-    const double L = s.config.real("problem.radius");
+    const Parameters q(s);
+    const analytic::Noh noh(D, s.eos.gamma, q.density);
+    const double rho0 = q.density;
+    const double L = q.radius;
     const double compression = (s.eos.gamma + 1.0) / (s.eos.gamma - 1.0);
     const double rho_post = rho0 * std::pow(compression, D);
     const double rho_pre = rho0 * std::pow(compression, D - 1);
     const double R = noh.shock_radius(time);
     const double mass = p.size() ? p.mass[0] : 0.0;
     const double spacing_post = std::pow(mass / rho_post, 1.0 / D);
-    const double r_wall = s.config.real("problem.wall_exclusion") * s.eta * spacing_post;
+    const double r_wall = q.wall_exclusion * s.eta * spacing_post;
     const Vec<D> centre = 0.5 * (domain.lower + domain.upper);
     // The inflow is exact inside its ballistic edge at L - t, less one
     // kernel support of the lattice h, over which the edge's missing
@@ -183,9 +195,10 @@ struct NohImplosion {
   }
 
   static ExactProfile profile(const Scene& s, double time, int samples) {
-    const analytic::Noh noh(s.dimension, s.eos.gamma, s.config.real("problem.density"));
-    const double u0 = s.config.real("problem.internal_energy");
-    const double edge = s.config.real("problem.radius") - time;  // the ballistic outer edge
+    const Parameters q(s);
+    const analytic::Noh noh(s.dimension, s.eos.gamma, q.density);
+    const double u0 = q.internal_energy;
+    const double edge = q.radius - time;  // the ballistic outer edge
     ExactProfile out{"r", {"density", "velocity", "pressure", "internal_energy"}, {}};
     for (int k = 0; k < samples && edge > 0.0; ++k) {
       const double r = edge * (k + 0.5) / samples;

@@ -16,7 +16,7 @@ double lattice_points(double per_axis, int dimension) {
 
 template <int D>
 InitialState<D> generate_initial_state(const Scene& scene) {
-  const ProblemGenerator& g = find_generator(scene.generator);
+  const ProblemGenerator& g = *scene.problem;
   InitialState<D> state;
   if constexpr (D == 1) state = g.generate_1d(scene);
   if constexpr (D == 2) state = g.generate_2d(scene);
@@ -27,7 +27,7 @@ InitialState<D> generate_initial_state(const Scene& scene) {
 template <int D>
 std::optional<Comparison> compare_with_exact(const Scene& scene, const Particles<D>& p,
                                              const Domain<D>& domain, double time) {
-  const ProblemGenerator& g = find_generator(scene.generator);
+  const ProblemGenerator& g = *scene.problem;
   if constexpr (D == 1) if (g.compare_1d) return g.compare_1d(scene, p, domain, time);
   if constexpr (D == 2) if (g.compare_2d) return g.compare_2d(scene, p, domain, time);
   if constexpr (D == 3) if (g.compare_3d) return g.compare_3d(scene, p, domain, time);

@@ -48,14 +48,24 @@ struct Sedov {
     };
   }
 
+  // Its problem.* keys, read once.
+  struct Parameters {
+    double energy, density, pressure, blast_smoothing;
+    explicit Parameters(const Scene& s)
+        : energy(s.config.real("problem.energy")),
+          density(s.config.real("problem.density")),
+          pressure(s.config.real("problem.pressure")),
+          blast_smoothing(s.config.real("problem.blast_smoothing")) {}
+  };
+
   static double particle_estimate(const Scene& s) {
     return lattice_points(s.resolution, s.dimension);
   }
 
   static analytic::SedovTaylor exact(const Scene& s, int dimension) {
     try {
-      return analytic::SedovTaylor(dimension, s.eos.gamma, s.config.real("problem.energy"),
-                                   s.config.real("problem.density"));
+      const Parameters q(s);
+      return analytic::SedovTaylor(dimension, s.eos.gamma, q.energy, q.density);
     } catch (const std::invalid_argument& e) {
       throw ConfigError(s.source +
                         ": no Sedov-Taylor solution for eos.gamma = " + std::to_string(s.eos.gamma) +
@@ -73,10 +83,11 @@ struct Sedov {
       throw ConfigError(s.source +
                         ": problem.resolution must be a whole number >= 8 (particles "
                         "per axis of the unit box)");
-    const double rho0 = s.config.real("problem.density");
-    const double energy = s.config.real("problem.energy");
+    const Parameters q(s);
+    const double rho0 = q.density;
+    const double energy = q.energy;
     const EquationOfState eos = s.eos;
-    const double u0 = eos.internal_energy(rho0, s.config.real("problem.pressure"));
+    const double u0 = eos.internal_energy(rho0, q.pressure);
     InitialState<D> out;
     out.domain.lower.setZero();
     out.domain.upper.setOnes();
@@ -93,7 +104,7 @@ struct Sedov {
     jitter_positions(p, out.domain, s.jitter, spacing, s.seed);
 
     const Kernel kernel = s.kernel;
-    const double h_blast = s.config.real("problem.blast_smoothing") * s.eta * spacing;
+    const double h_blast = q.blast_smoothing * s.eta * spacing;
     const Vec<D> centre = Vec<D>::Constant(0.5);
     ScalarArray weight(p.size());
     double norm = 0.0;
@@ -114,7 +125,7 @@ struct Sedov {
   static Comparison compare(const Scene& s, const Particles<D>& p, const Domain<D>& domain,
                             double time) {
     const analytic::SedovTaylor sedov = exact(s, D);
-    const double rho0 = s.config.real("problem.density");
+    const double rho0 = Parameters(s).density;
     const double R = time > 0 ? sedov.shock_radius(time) : 0.0;
     const double rho_shock = rho0 * (s.eos.gamma + 1.0) / (s.eos.gamma - 1.0);
     const Vec<D> centre = 0.5 * (domain.lower + domain.upper);
@@ -167,8 +178,9 @@ struct Sedov {
 
   static ExactProfile profile(const Scene& s, double time, int samples) {
     const analytic::SedovTaylor sedov = exact(s, s.dimension);
-    const double rho0 = s.config.real("problem.density");
-    const double P0 = s.config.real("problem.pressure");
+    const Parameters q(s);
+    const double rho0 = q.density;
+    const double P0 = q.pressure;
     const double R = time > 0 ? sedov.shock_radius(time) : 0.0;
     ExactProfile out{"r", {"density", "velocity", "pressure", "internal_energy"}, {}};
     for (int k = 0; k < samples; ++k) {

@@ -33,27 +33,23 @@ struct SoundWave {
     return lattice_points(s.resolution, s.dimension);
   }
 
-  static double sound_speed(const Scene& s) {
-    if (s.eos.kind == EquationOfState::Kind::isothermal) return s.eos.sound_speed;
-    return std::sqrt(s.eos.gamma * s.config.real("problem.pressure") / s.config.real("problem.density"));
-  }
-
   // The wave's parameters, read once for set-up, comparison and profile.
   struct Wave {
-    double rho0, amplitude, k, c;
+    double rho0, P0, amplitude, k, c;
     explicit Wave(const Scene& s)
         : rho0(s.config.real("problem.density")),
+          P0(s.config.real("problem.pressure")),
           amplitude(s.config.real("problem.amplitude")),
           k(2.0 * std::numbers::pi * static_cast<double>(s.config.integer("problem.wavelengths"))),
-          c(sound_speed(s)) {}
+          c(s.eos.kind == EquationOfState::Kind::isothermal ? s.eos.sound_speed
+                                                             : std::sqrt(s.eos.gamma * P0 / rho0)) {}
     double phase(double x, double t) const { return std::sin(k * (x - c * t)); }
   };
 
   template <int D>
   static InitialState<D> generate(const Scene& s) {
     const Wave wave(s);
-    const double rho0 = wave.rho0, A = wave.amplitude, k = wave.k, c = wave.c;
-    const double P0 = s.config.real("problem.pressure");
+    const double rho0 = wave.rho0, P0 = wave.P0, A = wave.amplitude, k = wave.k, c = wave.c;
     const long per_axis = std::lround(s.resolution);
     if (std::abs(per_axis - s.resolution) > 1e-9 || per_axis < 4)
       throw ConfigError(s.source + ": problem.resolution must be a whole number >= 4 for the unit box");

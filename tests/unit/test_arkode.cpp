@@ -437,7 +437,7 @@ TEST_F(ArkodeFailure, RightHandSideExceptionIsRethrown) {
   p.velocity(0, n - 1) = 1e3;  // the last particle, away from the others
   sph::RightHandSide<1> rhs(
       domain, sph::Kernel::from_name("cubic_spline", 1), sph::DensitySettings{},
-      sph::EquationOfState::from_name("ideal_gas", 5.0 / 3.0, 1.0), sph::EffectSettings{});
+      sph::EquationOfState{}, sph::EffectSettings{});
   Arkode<1> arkode(rhs, ArkodeSettings{});
   arkode.initialise(p, 0.0);
   EXPECT_THROW(
