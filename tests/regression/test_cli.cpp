@@ -28,6 +28,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// "artificial_viscosity, artificial_conductivity, ...": how an error lists the
+// effects, from the registry.
+std::string effect_names_text() {
+  std::string text;
+  for (const auto& name : sph::names_of(sph::effect_entries()))
+    text += (text.empty() ? "" : ", ") + name;
+  return text;
+}
+
 using sph::testing_support::contains;
 
 const std::string kBinary = SPH_BINARY;
@@ -418,7 +427,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadScene{"unknown_effect",
                  "",
                  "--set 'effects.enabled=[\"magic\"]'",
-                 {"'magic'", "artificial_viscosity, artificial_conductivity, external_gravity"}},
+                 {"'magic'", effect_names_text()}},
         BadScene{
             "effect_not_enabled",
             "[problem]\ngenerator = \"shock_tube\"\n[effects.artificial_viscosity]\nalpha = 1.0\n",

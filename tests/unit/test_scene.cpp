@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "sph/problems.hpp"
+#include "sph/registry.hpp"
 #include "sph/scene.hpp"
 
 namespace {
@@ -40,8 +41,13 @@ const std::string kTube =
     "[time]\n"
     "end = 0.2\n";
 
-const std::string kKnownEffects =
-    "known effects: artificial_viscosity, artificial_conductivity, external_gravity";
+// The list an error message gives, from the registry.
+const std::string kKnownEffects = [] {
+  std::string text = "known effects: ";
+  const auto names = sph::names_of(sph::effect_entries());
+  for (std::size_t k = 0; k < names.size(); ++k) text += (k ? ", " : "") + names[k];
+  return text;
+}();
 
 sph::Scene load_sod(const std::vector<std::string>& overrides = {}) {
   return sph::load_scene(sph::problems_directory() / "sod.toml", overrides);
@@ -165,7 +171,7 @@ TEST(SceneEffects, UnknownEffectInEnabledListsTheKnownEffects) {
   const std::string message = load_error(kTube + "[effects]\nenabled = [\"viscosity\"]\n");
   EXPECT_TRUE(contains(message, "test.toml:8"));
   EXPECT_TRUE(contains(message, "'effects.enabled' has entry 'viscosity'"));
-  EXPECT_TRUE(contains(message, "artificial_viscosity, artificial_conductivity, external_gravity"));
+  EXPECT_TRUE(contains(message, kKnownEffects.substr(std::string("known effects: ").size())));
 }
 
 TEST(SceneEffects, TableOfAnUnknownEffectNamesItAndListsTheKnownEffects) {
@@ -332,6 +338,27 @@ TEST(ShockTube, ResolutionThatCannotGiveExactDensitiesSaysWhatWouldWork) {
   EXPECT_TRUE(contains(message, "12.5"));  // 100 / 8 right-state particles
   EXPECT_TRUE(contains(message, "whole"));
   EXPECT_TRUE(contains(message, "resolution / 8"));
+}
+
+// A snapshot written before ARKODE's keys moved to [integrator.arkode] still
+// loads for `sph compare`: the keys move with it, or go when the scene ran
+// leapfrog (they did nothing there).
+TEST(Scene, AStoredSceneWithTheOldArkodeKeysStillLoads) {
+  const Scene arkode = sph::load_stored_scene(
+      kTube + "[integrator]\nname = \"arkode\"\nmethod = \"dormand_prince_5\"\nrtol = 1e-6\n",
+      "old", "<stored>");
+  EXPECT_EQ(arkode.integrator->name, "arkode");
+  EXPECT_EQ(arkode.config.string("integrator.arkode.method"), "dormand_prince_5");
+  EXPECT_EQ(arkode.config.real("integrator.arkode.rtol"), 1e-6);
+  const Scene leapfrog = sph::load_stored_scene(
+      kTube + "[integrator]\nname = \"leapfrog\"\nmethod = \"bogacki_shampine_3\"\n", "old",
+      "<stored>");
+  EXPECT_EQ(leapfrog.integrator->name, "leapfrog");
+  EXPECT_FALSE(contains(leapfrog.config.to_toml(), "method"));
+  // A scene file is not migrated: its author is told where the key went.
+  const std::string message =
+      load_error(kTube + "[integrator]\nname = \"arkode\"\nmethod = \"dormand_prince_5\"\n");
+  EXPECT_TRUE(contains(message, "'integrator.arkode.method'")) << message;
 }
 
 }  // namespace
