@@ -24,6 +24,7 @@
 #include <memory>
 #include <random>
 
+#include "../tests/support/reference_neighbours.hpp"
 #include "sph/density.hpp"
 #include "sph/domain.hpp"
 #include "sph/effects.hpp"
@@ -31,7 +32,6 @@
 #include "sph/hydro.hpp"
 #include "sph/kernel.hpp"
 #include "sph/neighbours.hpp"
-#include "../tests/support/reference_neighbours.hpp"
 #include "sph/particles.hpp"
 #include "sph/problems.hpp"
 #include "sph/right_hand_side.hpp"
@@ -58,7 +58,8 @@ const Lattice& lattice(int per_axis) {
     const Eigen::Index n = Eigen::Index(per_axis) * per_axis * per_axis;
     Particles<3>& p = slot->particles;
     p.resize(n);
-    p.position = regular_lattice<3>(Vec<3>::Zero(), Vec<3>::Ones(), Eigen::Vector3i::Constant(per_axis));
+    p.position =
+        regular_lattice<3>(Vec<3>::Zero(), Vec<3>::Ones(), Eigen::Vector3i::Constant(per_axis));
     p.mass.setConstant(1.0 / static_cast<double>(n));
     for (Eigen::Index i = 0; i < n; ++i) p.id[i] = i;
     p.internal_energy.setOnes();
@@ -71,11 +72,12 @@ const Lattice& lattice(int per_axis) {
 }
 
 double elapsed_ns(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - since)
-      .count();
+  return std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - since).count();
 }
 
-void set_threads(benchmark::State& state) { omp_set_num_threads(static_cast<int>(state.range(1))); }
+void set_threads(benchmark::State& state) {
+  omp_set_num_threads(static_cast<int>(state.range(1)));
+}
 
 void per_particle_counters(benchmark::State& state, Eigen::Index n, double total_ns) {
   const double items = static_cast<double>(n) * static_cast<double>(state.iterations());
@@ -112,7 +114,8 @@ void BM_DensityPass(benchmark::State& state) {
     p.smoothing_length = l.converged_h;  // steady state: start from the converged h
     state.ResumeTiming();
     const auto start = std::chrono::steady_clock::now();
-    const DensityStatistics stats = compute_density(p, l.domain, l.kernel, DensitySettings{}, cells);
+    const DensityStatistics stats =
+        compute_density(p, l.domain, l.kernel, DensitySettings{}, cells);
     total_ns += elapsed_ns(start);
     evaluations += stats.kernel_evaluations;
     iterations += stats.iterations;

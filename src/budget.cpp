@@ -19,7 +19,9 @@ namespace {
 // per particle, 3D Sedov at 32^3 and 64^3 1.21 KB; an integrator that keeps more copies of
 // the state says how much more (IntegratorEntry::memory_factor). The base covers the program
 // and its libraries (60 MB at 32^3).
-double leapfrog_bytes_per_particle(int dimension) { return 220.0 + 330.0 * dimension; }
+double leapfrog_bytes_per_particle(int dimension) {
+  return 220.0 + 330.0 * dimension;
+}
 constexpr double kBaseBytes = 64e6;
 
 // A snapshot stores 3 vectors (N x 3) and 10 scalars per particle, and about
@@ -59,9 +61,8 @@ double machine_memory_bytes() {
 Budget estimate_budget(const Scene& scene, double snapshots) {
   Budget b;
   b.particles = scene.problem->particle_estimate(scene);
-  b.memory_bytes =
-      kBaseBytes + b.particles * leapfrog_bytes_per_particle(scene.dimension) *
-                       (scene.integrator ? scene.integrator->memory_factor : 1.0);
+  b.memory_bytes = kBaseBytes + b.particles * leapfrog_bytes_per_particle(scene.dimension) *
+                                    (scene.integrator ? scene.integrator->memory_factor : 1.0);
   b.snapshots = snapshots;
   b.output_bytes = snapshots * snapshot_bytes(b.particles);
   return b;

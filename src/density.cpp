@@ -149,7 +149,8 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
   // Cells sized for the smallest support; particles with a larger h search
   // more cells (CellList::for_each_candidate with a radius), so none is missed
   // and the list needs no rebuild when h grows.
-  cells.build(p.position, domain, kCellFraction * kGatherMargin * support * p.smoothing_length.minCoeff());
+  cells.build(p.position, domain,
+              kCellFraction * kGatherMargin * support * p.smoothing_length.minCoeff());
 
   // Each thread keeps the gather lists (r < H h_i at the final h) of the
   // particles it solved; they are assembled in particle order afterwards, so
@@ -209,16 +210,16 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
         why << "smoothing length of particle " << p.id[i] << " (index " << i << ") at "
             << describe_position<D>(p.position.col(i)) << " cannot be found: it has too few "
             << "neighbours (h would exceed " << h_limit << ", the limit the box allows: "
-            << "on a periodic axis the support H h must fit in half the box; last bracket ["
-            << r.lo << ", " << r.hi << "]). Either the particle is isolated, or the box is too "
+            << "on a periodic axis the support H h must fit in half the box; last bracket [" << r.lo
+            << ", " << r.hi << "]). Either the particle is isolated, or the box is too "
             << "small across for this many neighbours: use more particles or a smaller "
             << "kernel.eta.";
         throw DensityError(why.str());
       case Outcome::not_converged:
         why << "smoothing length of particle " << p.id[i] << " (index " << i << ") at "
             << describe_position<D>(p.position.col(i)) << " did not converge in "
-            << settings.max_iterations << " iterations (last h " << r.h << ", bracket ["
-            << r.lo << ", " << r.hi << "]); raise density.max_iterations or check the "
+            << settings.max_iterations << " iterations (last h " << r.h << ", bracket [" << r.lo
+            << ", " << r.hi << "]); raise density.max_iterations or check the "
             << "particle distribution";
         throw DensityError(why.str());
     }
@@ -227,13 +228,10 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
 }
 
 template DensityStatistics compute_density<1>(Particles<1>&, const Domain<1>&, const Kernel&,
-                                              const DensitySettings&, CellList<1>&,
-                                              NeighbourList*);
+                                              const DensitySettings&, CellList<1>&, NeighbourList*);
 template DensityStatistics compute_density<2>(Particles<2>&, const Domain<2>&, const Kernel&,
-                                              const DensitySettings&, CellList<2>&,
-                                              NeighbourList*);
+                                              const DensitySettings&, CellList<2>&, NeighbourList*);
 template DensityStatistics compute_density<3>(Particles<3>&, const Domain<3>&, const Kernel&,
-                                              const DensitySettings&, CellList<3>&,
-                                              NeighbourList*);
+                                              const DensitySettings&, CellList<3>&, NeighbourList*);
 
 }  // namespace sph

@@ -1,8 +1,8 @@
 #include "sph/hydro.hpp"
 
-#include <Eigen/Geometry>
 #include <omp.h>
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <tuple>
 #include <variant>
@@ -62,8 +62,14 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       const double w = vdotr * r_inv;
       const double approach = w < 0.0 ? -w : 0.0;
       vsig_max = std::max(vsig_max, 0.5 * (ci + cj) + approach_factor * approach);
-      const Pair<D> pair{j,  dx, r,  Fi, Fj, mj, rhoi, p.density[j], ci, cj,
-                         ui, p.internal_energy[j], Pi, p.pressure[j], vdotr, approach};
+      const Pair<D> pair{j,     dx,
+                         r,     Fi,
+                         Fj,    mj,
+                         rhoi,  p.density[j],
+                         ci,    cj,
+                         ui,    p.internal_energy[j],
+                         Pi,    p.pressure[j],
+                         vdotr, approach};
       std::apply([&](const auto&... term) { (term.add(pair, acc, du), ...); }, local);
     }
     p.acceleration.col(i) = acc;
@@ -121,7 +127,8 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
         b.head<D>() = dx;
         curl += p.mass[j] * F * a.cross(b);
       }
-      if (request.cullen_dehnen_limiter) gradient.noalias() += (p.mass[j] * F) * vij * dx.transpose();
+      if (request.cullen_dehnen_limiter)
+        gradient.noalias() += (p.mass[j] * F) * vij * dx.transpose();
       // Brookshaw (1985): ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij.
       if (request.energy_laplacian)
         laplacian += p.mass[j] / p.density[j] * (ui - p.internal_energy[j]) * F;
@@ -164,9 +171,9 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
   }
 }
 
-#define SPH_INSTANTIATE(D)                                                                     \
-  template void compute_forces<D>(Particles<D>&, const Domain<D>&, const Kernel&,              \
-                                  const NeighbourList&, double, const PairTermSet<D>&);        \
+#define SPH_INSTANTIATE(D)                                                                    \
+  template void compute_forces<D>(Particles<D>&, const Domain<D>&, const Kernel&,             \
+                                  const NeighbourList&, double, const PairTermSet<D>&);       \
   template void compute_velocity_gradients<D>(Particles<D>&, const Domain<D>&, const Kernel&, \
                                               const NeighbourList&, const GradientRequest&);
 SPH_INSTANTIATE(1)

@@ -74,9 +74,12 @@ namespace {
 // Surface of the unit sphere in D dimensions: the factor of the seed's rule.
 double unit_sphere_surface(int dimension) {
   switch (dimension) {
-    case 1: return 2.0;
-    case 2: return 2.0 * std::numbers::pi;
-    default: return 4.0 * std::numbers::pi;
+    case 1:
+      return 2.0;
+    case 2:
+      return 2.0 * std::numbers::pi;
+    default:
+      return 4.0 * std::numbers::pi;
   }
 }
 
@@ -189,7 +192,7 @@ double Kernel::default_eta(std::string_view name, int dimension) {
   static constexpr Entry table[] = {
       {"cubic_spline", {1.05, 1.2, 1.28}},  {"quartic_spline", {1.0, 1.2, 1.25}},
       {"quintic_spline", {1.05, 1.0, 1.0}}, {"wendland_c2", {1.7, 1.8, 1.6}},
-      {"wendland_c4", {1.5, 1.6, 1.65}},   {"wendland_c6", {1.6, 1.7, 1.65}},
+      {"wendland_c4", {1.5, 1.6, 1.65}},    {"wendland_c6", {1.6, 1.7, 1.65}},
   };
   for (const Entry& e : table)
     if (name == e.name && dimension >= 1 && dimension <= 3) return e.eta[dimension - 1];

@@ -54,7 +54,6 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
     for (int k = 0; k < D; ++k) sorted_position_[D * s + k] = positions(k, sorted_[s]);
 }
 
-
 void symmetric_from_gathered(const NeighbourList& g, NeighbourList& list) {
   const auto n = static_cast<Eigen::Index>(g.offset.size()) - 1;
   const std::vector<std::int64_t>& gather_offset = g.offset;
@@ -105,9 +104,7 @@ void symmetric_from_gathered(const NeighbourList& g, NeighbourList& list) {
   }
 }
 
-
-#define SPH_INSTANTIATE(D)                                                                        \
-  template class CellList<D>;
+#define SPH_INSTANTIATE(D) template class CellList<D>;
 SPH_INSTANTIATE(1)
 SPH_INSTANTIATE(2)
 SPH_INSTANTIATE(3)

@@ -49,7 +49,9 @@ const std::vector<EquationOfStateEntry>& equation_of_state_entries() {
   return entries;
 }
 
-std::vector<std::string> problem_generator_names() { return names_of(problem_generators()); }
+std::vector<std::string> problem_generator_names() {
+  return names_of(problem_generators());
+}
 
 const ProblemGenerator& find_generator(const std::string& name) {
   return find_component(problem_generators(), name, "problem generator");

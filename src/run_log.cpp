@@ -59,7 +59,8 @@ std::string run_banner(const Scene& scene, std::size_t particles,
       << "  integrator  " << scene.integrator->name;
   // The integrator's own keys, as the scene resolved them (ARKODE: method, rtol, ...).
   for (const KeySpec& key : scene.integrator->keys())
-    out << ", " << key.path.substr(key.path.rfind('.') + 1) << " " << scene.config.to_text(key.path);
+    out << ", " << key.path.substr(key.path.rfind('.') + 1) << " "
+        << scene.config.to_text(key.path);
   out << ", cfl " << scene.time_steps.cfl << "\n"
       << "  effects     " << (effects.empty() ? "none" : effects) << "\n"
       << "  threads     " << p.threads << " (OpenMP), host " << p.host << ", started "

@@ -78,7 +78,8 @@ bool cut_statistics(const fs::path& path, std::int64_t step) {
         break;
       const std::string field = line.substr(first + 1, second - first - 1);
       std::int64_t row_step = -1;
-      const auto [end, error] = std::from_chars(field.data(), field.data() + field.size(), row_step);
+      const auto [end, error] =
+          std::from_chars(field.data(), field.data() + field.size(), row_step);
       if (error != std::errc() || end != field.data() + field.size() || row_step > step) break;
       keep += line.size() + 1;
       if (row_step == step) {
@@ -107,7 +108,6 @@ SnapshotInfo make_info(const Scene& scene, double time, std::int64_t step) {
   info.gamma = scene.eos.gamma;
   return info;
 }
-
 
 }  // namespace
 

@@ -51,8 +51,8 @@ Schema common_keys() {
                true),
       real_key("integrator.force_factor", 0.25, "C_force: dt <= C_force sqrt(h/|a|)", 0.0, 1.0,
                true),
-      real_key("integrator.fixed_dt", 0.0, "a fixed step instead of the CFL step (arkode: no error control)",
-               0.0),
+      real_key("integrator.fixed_dt", 0.0,
+               "a fixed step instead of the CFL step (arkode: no error control)", 0.0),
       string_key("eos.name", "ideal_gas", "equation of state",
                  names_of(equation_of_state_entries())),
       // Gases have 1 < gamma <= 3 (3: one degree of freedom); 10 leaves room.
@@ -96,8 +96,8 @@ void refuse_moved_keys(const toml::table& document, const std::string& source) {
 void refuse_unchosen_tables(const toml::table& document, const std::string& source,
                             const std::string& kind, const std::string& what,
                             const std::vector<std::string>& known,
-                            const std::vector<std::string>& chosen,
-                            const std::string& chosen_text, const std::string& remedy) {
+                            const std::vector<std::string>& chosen, const std::string& chosen_text,
+                            const std::string& remedy) {
   const toml::table* table = document.at_path(kind).as_table();
   if (!table) return;
   for (auto&& [key, value] : *table) {
@@ -111,8 +111,8 @@ void refuse_unchosen_tables(const toml::table& document, const std::string& sour
     if (!is_chosen)
       throw ConfigError(line_of(&value, source) + ": [" + kind + "." + name +
                         "] gives parameters for '" + name + "', which is not in " + chosen_text +
-                        "; " + remedy + " or remove the table (known " + what + "s: " +
-                        join(known) + ")");
+                        "; " + remedy + " or remove the table (known " + what +
+                        "s: " + join(known) + ")");
   }
 }
 
@@ -133,16 +133,15 @@ Schema scene_schema(const toml::table& document, const std::string& source) {
       document.at_path("integrator.name").value_or(std::string{"leapfrog"});
   for (const auto& entry : integrator_entries())
     if (entry.name == integrator) add(entry.keys());
-  refuse_unchosen_tables(document, source, "integrator", "integrator",
-                         names_of(integrator_entries()), {integrator},
-                         "integrator.name = \"" + integrator + "\"",
-                         "set integrator.name = \"NAME\"");
+  refuse_unchosen_tables(
+      document, source, "integrator", "integrator", names_of(integrator_entries()), {integrator},
+      "integrator.name = \"" + integrator + "\"", "set integrator.name = \"NAME\"");
   const std::vector<std::string> enabled = raw_string_list(document, "effects.enabled");
   for (const auto& name : enabled)
     for (const auto& entry : effect_entries())
       if (entry.name == name) add(entry.keys());
-  refuse_unchosen_tables(document, source, "effects", "effect", names_of(effect_entries()),
-                         enabled, "effects.enabled = [" + join(enabled) + "]", "add it there");
+  refuse_unchosen_tables(document, source, "effects", "effect", names_of(effect_entries()), enabled,
+                         "effects.enabled = [" + join(enabled) + "]", "add it there");
   return schema;
 }
 
@@ -201,7 +200,8 @@ void fill_default_eta(toml::table& document) {
   const std::string kernel = document.at_path("kernel.name").value_or(std::string{"cubic_spline"});
   const std::int64_t dimension = document.at_path("problem.dimension").value_or(std::int64_t{1});
   const auto names = names_of(kernel_entries());
-  if (dimension < 1 || dimension > 3 || std::find(names.begin(), names.end(), kernel) == names.end())
+  if (dimension < 1 || dimension > 3 ||
+      std::find(names.begin(), names.end(), kernel) == names.end())
     return;
   toml::table* table = document["kernel"].as_table();
   if (!table) {
@@ -248,9 +248,9 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
   s.integrator = &find_component(integrator_entries(), c.string("integrator.name"), "integrator");
   s.time_steps = {c.real("integrator.cfl"), c.real("integrator.force_factor")};
   s.fixed_dt = c.real("integrator.fixed_dt");
-  s.eos = {find_component(equation_of_state_entries(), c.string("eos.name"), "equation of state")
-               .kind,
-           c.real("eos.gamma"), c.real("eos.sound_speed")};
+  s.eos = {
+      find_component(equation_of_state_entries(), c.string("eos.name"), "equation of state").kind,
+      c.real("eos.gamma"), c.real("eos.sound_speed")};
   s.effects.enabled = c.string_list("effects.enabled");
   for (const auto& entry : effect_entries())
     if (std::find(s.effects.enabled.begin(), s.effects.enabled.end(), entry.name) !=
@@ -262,8 +262,9 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
   for (std::size_t k = 0; k < times.size(); ++k) {
     if (!(times[k] > 0.0) || times[k] > s.t_end || (k > 0 && times[k] <= times[k - 1])) {
       std::ostringstream out;
-      out << source << ": output.times must be increasing, positive and at most time.end = "
-          << s.t_end << " (entry " << k << " is " << times[k] << ")";
+      out << source
+          << ": output.times must be increasing, positive and at most time.end = " << s.t_end
+          << " (entry " << k << " is " << times[k] << ")";
       throw ConfigError(out.str());
     }
   }
@@ -305,8 +306,7 @@ Scene load_stored_scene(const std::string& text, const std::string& name,
       if (arkode) {
         if (!integrator->contains("arkode")) integrator->insert("arkode", toml::table{});
         toml::table* own = (*integrator)["arkode"].as_table();
-        if (own && !own->contains(key))
-          value->visit([&](auto&& v) { own->insert(key, v); });
+        if (own && !own->contains(key)) value->visit([&](auto&& v) { own->insert(key, v); });
       }
       integrator->erase(key);
     }

@@ -145,7 +145,8 @@ double momentum_error(const Particles<D>& p, const Totals& start, const Totals& 
   for (Eigen::Index i = 0; i < p.size(); ++i) scale += p.mass[i] * p.velocity.col(i).norm();
   double error = 0.0;
   for (int k = 0; k < D; ++k)
-    error = std::max(error, std::abs(end.momentum[k] - start.momentum[k]) / std::max(scale, 1e-300));
+    error =
+        std::max(error, std::abs(end.momentum[k] - start.momentum[k]) / std::max(scale, 1e-300));
   return error;
 }
 
@@ -252,9 +253,12 @@ RunResult run(const Scene& scene, const RunOptions& options) {
 
 RunResult run_scene(const Scene& scene, const RunOptions& options) {
   switch (scene.dimension) {
-    case 1: return run<1>(scene, options);
-    case 2: return run<2>(scene, options);
-    default: return run<3>(scene, options);
+    case 1:
+      return run<1>(scene, options);
+    case 2:
+      return run<2>(scene, options);
+    default:
+      return run<3>(scene, options);
   }
 }
 
@@ -308,9 +312,12 @@ SnapshotComparison compare_impl(const fs::path& path, std::optional<fs::path> pr
 SnapshotComparison compare_snapshot(const fs::path& snapshot, std::optional<fs::path> profile_csv,
                                     int samples) {
   switch (snapshot_dimension(snapshot)) {
-    case 1: return compare_impl<1>(snapshot, profile_csv, samples);
-    case 2: return compare_impl<2>(snapshot, profile_csv, samples);
-    case 3: return compare_impl<3>(snapshot, profile_csv, samples);
+    case 1:
+      return compare_impl<1>(snapshot, profile_csv, samples);
+    case 2:
+      return compare_impl<2>(snapshot, profile_csv, samples);
+    case 3:
+      return compare_impl<3>(snapshot, profile_csv, samples);
   }
   throw std::runtime_error(snapshot.string() + ": Header/Dimension is not 1, 2 or 3");
 }

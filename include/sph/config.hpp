@@ -39,7 +39,7 @@ struct KeySpec {
   double minimum = -kLargestReal;
   double maximum = kLargestReal;
   bool minimum_exclusive = false;
-  std::vector<std::string> choices = {};  // for strings and string lists
+  std::vector<std::string> choices = {};          // for strings and string lists
   std::optional<int> list_length = std::nullopt;  // for lists of fixed length
 };
 

@@ -33,7 +33,7 @@ class DensityError : public std::runtime_error {
 };
 
 struct DensityStatistics {
-  std::int64_t iterations = 0;         // Newton/bisection steps over all particles
+  std::int64_t iterations = 0;          // Newton/bisection steps over all particles
   std::int64_t kernel_evaluations = 0;  // pair evaluations over all iterations
 };
 

@@ -66,8 +66,7 @@ struct EffectSet {
   }
   template <class F>
   void for_each(F&& f) const {
-    std::apply([&](const auto&... effect) { ((effect ? f(*effect) : void()), ...); },
-               members());
+    std::apply([&](const auto&... effect) { ((effect ? f(*effect) : void()), ...); }, members());
   }
 
   // The pair terms of this pass, one variant per effect (NoPairTerm when it

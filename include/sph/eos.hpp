@@ -12,8 +12,8 @@ namespace sph {
 
 struct EquationOfState {
   enum class Kind { ideal_gas, isothermal } kind = Kind::ideal_gas;
-  double gamma = 5.0 / 3.0;        // ideal gas: P = (gamma - 1) rho u
-  double sound_speed = 1.0;        // isothermal: P = c² rho
+  double gamma = 5.0 / 3.0;  // ideal gas: P = (gamma - 1) rho u
+  double sound_speed = 1.0;  // isothermal: P = c² rho
 
   // Internal energy that gives pressure P at density rho (for set-ups).
   double internal_energy(double rho, double P) const {

@@ -12,9 +12,9 @@
 #pragma once
 
 #include "sph/domain.hpp"
+#include "sph/effects.hpp"
 #include "sph/kernel.hpp"
 #include "sph/neighbours.hpp"
-#include "sph/effects.hpp"
 #include "sph/particles.hpp"
 
 namespace sph {

@@ -6,8 +6,8 @@
 //
 // Every kernel here is a piecewise polynomial in q = r/h, so a kernel is data:
 // its pieces' coefficients, stored in powers of t = (right knot - q) so that
-// w ~ t^n near the support stays accurate instead of cancelling. dw/dq and d2w/dq2 are derived from them, and the
-// normalisation sigma is integrated exactly from the seed's rule
+// w ~ t^n near the support stays accurate instead of cancelling. dw/dq and d2w/dq2 are derived from
+// them, and the normalisation sigma is integrated exactly from the seed's rule
 //   1/sigma = 2∫w dq (1D), 2π∫w q dq (2D), 4π∫w q² dq (3D).
 // A Kernel is built for one dimension (the Wendland shapes differ in 1D).
 // It has no virtual calls: the pair loops take it by const reference and
@@ -63,8 +63,8 @@ class Kernel {
   // neighbours then sit on their knots, where w''' jumps: the right-hand side
   // loses smoothness in time (Dormand-Prince drops to 4th order), so they
   // take 1.05 (bias 0.01%). The cubic spline at eta 1.2 misses by 0.18% in
-  // 1D and 0.49% on a 3D bcc lattice: an error that does not shrink with N. tests/unit/test_kernel.cpp
-  // measures every entry (KernelDefaultEta).
+  // 1D and 0.49% on a 3D bcc lattice: an error that does not shrink with N.
+  // tests/unit/test_kernel.cpp measures every entry (KernelDefaultEta).
   static double default_eta(std::string_view name, int dimension);
 
   const std::string& name() const { return name_; }
@@ -88,9 +88,7 @@ class Kernel {
   double d2w_dq2_left(double q) const { return evaluate_left(q, d2w_); }
 
   double W(double r, double h) const { return sigma_ / pow_dim(h) * w(r / h); }
-  double dW_dr(double r, double h) const {
-    return sigma_ / (pow_dim(h) * h) * dw_dq(r / h);
-  }
+  double dW_dr(double r, double h) const { return sigma_ / (pow_dim(h) * h) * dw_dq(r / h); }
   // ∂W/∂h at fixed r: -sigma/h^(D+1) (D w + q w').
   double dW_dh(double r, double h) const {
     const double q = r / h;

@@ -53,10 +53,10 @@ class CellList {
 
   // Calls visit(j) — or visit(j, x_j) with a pointer to a cell-ordered copy
   // of j's position, which streams through memory — for every particle j in
-  // the cells that can hold a point within `radius` of x: as many cells per axis as the radius needs, so a
-  // particle with a large h searches further instead of every particle
-  // paying for the largest h. Each cell is visited once (with few cells on a
-  // periodic axis, offsets that wrap to the same cell are merged).
+  // the cells that can hold a point within `radius` of x: as many cells per axis as the radius
+  // needs, so a particle with a large h searches further instead of every particle paying for the
+  // largest h. Each cell is visited once (with few cells on a periodic axis, offsets that wrap to
+  // the same cell are merged).
   template <class Visit>
   void for_each_candidate(const Vec<D>& x, double radius, Visit&& visit) const {
     std::array<int, D> first, count;

@@ -27,9 +27,9 @@ struct Particles {
   ScalarArray signal_velocity;  // max over neighbours, for the time step
 
   // Optional, per effect (size 0 unless the effect is on).
-  ScalarArray alpha;         // artificial-viscosity parameter per particle
+  ScalarArray alpha;  // artificial-viscosity parameter per particle
   ScalarArray velocity_divergence;
-  ScalarArray velocity_curl;  // |∇×v|
+  ScalarArray velocity_curl;                 // |∇×v|
   ScalarArray velocity_divergence_previous;  // Cullen & Dehnen: ∇·v of the last step
   ScalarArray viscosity_limiter;             // Cullen & Dehnen ξ_i (their eq. 18)
   ScalarArray alpha_u;                       // switched conductivity parameter per particle

@@ -26,7 +26,7 @@ struct InitialState {
 };
 
 struct ErrorMetric {
-  std::string name;   // e.g. "L1_density"
+  std::string name;  // e.g. "L1_density"
   double value;
   std::string description;
 };
@@ -81,7 +81,6 @@ ProblemGenerator make_generator() {
   }
   return g;
 }
-
 
 template <int D>
 InitialState<D> generate_initial_state(const Scene& scene);

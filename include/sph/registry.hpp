@@ -46,7 +46,8 @@ struct EffectEntry {
 struct IntegratorEntry {
   std::string name;
   std::string description;
-  Schema (*keys)();  // its own [integrator.NAME] keys (the shared integrator.* keys are the scene's)
+  Schema (
+      *keys)();  // its own [integrator.NAME] keys (the shared integrator.* keys are the scene's)
   double memory_factor;  // its memory per particle relative to leapfrog's (budget.cpp)
   std::unique_ptr<Integrator<1>> (*make_1d)(const Scene&, RightHandSide<1>&);
   std::unique_ptr<Integrator<2>> (*make_2d)(const Scene&, RightHandSide<2>&);
@@ -70,7 +71,7 @@ std::vector<std::string> names_of(const std::vector<Entry>& entries) {
 // The entry called `name`; throws ConfigError "unknown WHAT 'name'; known: ...".
 template <class Entry>
 const Entry& find_component(const std::vector<Entry>& entries, const std::string& name,
-                        const std::string& what) {
+                            const std::string& what) {
   for (const auto& e : entries)
     if (e.name == name) return e;
   std::string known;

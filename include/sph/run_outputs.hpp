@@ -74,9 +74,9 @@ class RunOutputs {
   void statistics(double time, std::int64_t step, double dt, const Totals& totals,
                   double wall_seconds);
   // Writes snapshot `index` (statistics first reach the disk) and the series.
-  std::filesystem::path snapshot(int index, const Particles<D>& particles,
-                                 const Domain<D>& domain, double time, std::int64_t step,
-                                 const Integrator<D>& integrator, double wall_seconds);
+  std::filesystem::path snapshot(int index, const Particles<D>& particles, const Domain<D>& domain,
+                                 double time, std::int64_t step, const Integrator<D>& integrator,
+                                 double wall_seconds);
   // The diagnostic snapshot of a failed run; reports on stderr, never throws.
   void failure(const Particles<D>& particles, const Domain<D>& domain, double time,
                std::int64_t step, const Integrator<D>& integrator) noexcept;

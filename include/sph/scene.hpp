@@ -26,7 +26,7 @@ struct IntegratorEntry;
 struct ProblemGenerator;
 
 struct Scene {
-  std::string name;  // file stem, e.g. "sod"
+  std::string name;    // file stem, e.g. "sod"
   std::string source;  // file path or "<snapshot>"
   Config config;
 

@@ -46,7 +46,7 @@ struct SnapshotInfo {
   // Flattened resolved scene, "table.key" -> value text, in scene order.
   std::vector<std::pair<std::string, std::string>> parameters;
   std::string kernel_name;
-  double kernel_support = 2;  // H: the kernel vanishes beyond H·h
+  double kernel_support = 2;               // H: the kernel vanishes beyond H·h
   double kernel_standard_deviation = 0.5;  // sigma / h per axis; SWIFT's h is 2 sigma
   double eta = 1.2;
   double gamma = 5.0 / 3.0;

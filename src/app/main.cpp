@@ -2,9 +2,9 @@
 // solutions, list scenes and kernels. Parsing is CLI11's; every command
 // returns 0 on success, 2 for bad input (scene, arguments), 1 for a run that
 // failed (non-physical state, unreadable snapshot).
-#include <CLI/CLI.hpp>
 #include <omp.h>
 
+#include <CLI/CLI.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -16,9 +16,9 @@
 #include "sph/interpolate.hpp"
 #include "sph/json.hpp"
 #include "sph/kernel.hpp"
-#include "sph/registry.hpp"
 #include "sph/problems.hpp"
 #include "sph/provenance.hpp"
+#include "sph/registry.hpp"
 #include "sph/scene.hpp"
 #include "sph/simulation.hpp"
 #include "sph/snapshot.hpp"
@@ -62,7 +62,8 @@ int command_kernels(const std::string& format, double eta_asked) {
     std::cout << "each kernel's default for the dimension (a scene without kernel.eta gets it)\n\n";
   std::cout << std::left << std::setw(16) << "name" << std::right << std::setw(4) << "D"
             << std::setw(8) << "H" << std::setw(22) << "sigma" << std::setw(14) << "std.dev/h"
-            << std::setw(8) << "eta" << std::setw(12) << "neighbours" << "\n";
+            << std::setw(8) << "eta" << std::setw(12) << "neighbours"
+            << "\n";
   for (const auto& name : sph::names_of(sph::kernel_entries())) {
     for (int d = 1; d <= 3; ++d) {
       const sph::Kernel k = sph::Kernel::from_name(name, d);
@@ -117,9 +118,9 @@ void print_comparison(const sph::Comparison& c) {
               << std::setprecision(6) << m.value << "   " << m.description << "\n";
 }
 
-int command_run(const std::string& scene_arg, const std::vector<std::string>& sets,
-                std::string out, bool overwrite, bool dry_run, bool quiet,
-                const std::string& restart, double log_interval) {
+int command_run(const std::string& scene_arg, const std::vector<std::string>& sets, std::string out,
+                bool overwrite, bool dry_run, bool quiet, const std::string& restart,
+                double log_interval) {
   const fs::path file = sph::find_scene_file(scene_arg);
   const sph::Scene scene = sph::load_scene(file, sets);
   if (dry_run) {
@@ -156,11 +157,12 @@ int command_compare(const std::string& snapshot, const std::string& format,
   if (!profile.empty()) profile_path = fs::path(profile);
   const sph::SnapshotComparison c = sph::compare_snapshot(snapshot, profile_path, samples);
   if (format == "json") {
-    std::cout << "{\"snapshot\": " << json_string(snapshot) << ", \"scene\": "
-              << json_string(c.scene_name) << ", \"generator\": " << json_string(c.generator)
+    std::cout << "{\"snapshot\": " << json_string(snapshot)
+              << ", \"scene\": " << json_string(c.scene_name)
+              << ", \"generator\": " << json_string(c.generator)
               << ", \"dimension\": " << c.dimension << ", \"time\": " << json_number(c.time)
-              << ", \"particles\": " << c.particles << ", \"exact_solution\": "
-              << (c.comparison ? "true" : "false");
+              << ", \"particles\": " << c.particles
+              << ", \"exact_solution\": " << (c.comparison ? "true" : "false");
     if (c.comparison) {
       std::cout << ", \"region\": " << json_string(c.comparison->region) << ", \"errors\": {";
       for (std::size_t k = 0; k < c.comparison->metrics.size(); ++k)
@@ -202,10 +204,10 @@ int command_map(const std::string& snapshot, const std::string& field, int pixel
                             : d == 3 ? map_of<3>(snapshot, field, pixels, z, time)
                                      : map_of<1>(snapshot, field, pixels, z, time);
   std::ofstream file(out);
-  file << std::setprecision(17) << "# field=" << map.field << " dimension=" << d
-       << " time=" << time << " nx=" << map.nx << " ny=" << map.ny << " x0=" << map.x0
-       << " x1=" << map.x1 << " y0=" << map.y0 << " y1=" << map.y1 << " z=" << map.slice_z
-       << "\n" << std::setprecision(9);
+  file << std::setprecision(17) << "# field=" << map.field << " dimension=" << d << " time=" << time
+       << " nx=" << map.nx << " ny=" << map.ny << " x0=" << map.x0 << " x1=" << map.x1
+       << " y0=" << map.y0 << " y1=" << map.y1 << " z=" << map.slice_z << "\n"
+       << std::setprecision(9);
   for (int iy = 0; iy < map.ny; ++iy)
     for (int ix = 0; ix < map.nx; ++ix)
       file << map.values[static_cast<std::size_t>(iy) * map.nx + ix]
@@ -231,9 +233,10 @@ int main(int argc, char** argv) {
   double eta = 0.0;  // each kernel's default
   kernels->add_option("--format", kernels_format, "table or json")
       ->check(CLI::IsMember({"table", "json"}));
-  kernels->add_option("--eta", eta,
-                      "h = eta (m/rho)^(1/D), for the neighbour number (default: each kernel's "
-                      "default for the dimension)")
+  kernels
+      ->add_option("--eta", eta,
+                   "h = eta (m/rho)^(1/D), for the neighbour number (default: each kernel's "
+                   "default for the dimension)")
       ->check(CLI::PositiveNumber);
 
   auto* list = app.add_subcommand("list", "the named scenes in problems/");
@@ -291,7 +294,8 @@ int main(int argc, char** argv) {
   try {
     if (*kernels) return command_kernels(kernels_format, eta);
     if (*list) return command_list();
-    if (*run) return command_run(scene_arg, sets, out, overwrite, dry_run, quiet, restart, log_interval);
+    if (*run)
+      return command_run(scene_arg, sets, out, overwrite, dry_run, quiet, restart, log_interval);
     if (*map) return command_map(map_snapshot, map_field, map_pixels, map_z, map_out);
     if (*compare) return command_compare(snapshot, compare_format, profile, samples);
   } catch (const sph::ConfigError& e) {

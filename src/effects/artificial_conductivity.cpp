@@ -69,17 +69,17 @@ template class ArtificialConductivity<3>;
 namespace {
 
 Schema conductivity_keys() {
-  return {real_key("effects.artificial_conductivity.alpha_u", 1.0,
-                   "conductivity parameter alpha_u (Price 2008); the ceiling when switched", 0.0,
-                   10.0),
-          string_key("effects.artificial_conductivity.switch", "none",
-                     "time-dependent alpha_u,i (Price 2008), held down where the viscosity "
-                     "switch is on",
-                     conductivity_switch_names()),
-          real_key("effects.artificial_conductivity.alpha_u_min", 0.0,
-                   "switch: floor of alpha_u,i", 0.0, 10.0),
-          real_key("effects.artificial_conductivity.decay", 0.1,
-                   "switch: decay constant l in tau = h / (l v_sig)", 0.0, 10.0, true)};
+  return {
+      real_key("effects.artificial_conductivity.alpha_u", 1.0,
+               "conductivity parameter alpha_u (Price 2008); the ceiling when switched", 0.0, 10.0),
+      string_key("effects.artificial_conductivity.switch", "none",
+                 "time-dependent alpha_u,i (Price 2008), held down where the viscosity "
+                 "switch is on",
+                 conductivity_switch_names()),
+      real_key("effects.artificial_conductivity.alpha_u_min", 0.0, "switch: floor of alpha_u,i",
+               0.0, 10.0),
+      real_key("effects.artificial_conductivity.decay", 0.1,
+               "switch: decay constant l in tau = h / (l v_sig)", 0.0, 10.0, true)};
 }
 
 void read_conductivity(const Config& c, const std::string& source, EffectSettings& effects) {

@@ -31,8 +31,8 @@ void ArtificialViscosity<D>::allocate(Particles<D>& p) const {
 }
 
 template <int D>
-typename ArtificialViscosity<D>::PairTerms ArtificialViscosity<D>::pair_terms(
-    const Particles<D>& p, const EffectSet<D>&) {
+typename ArtificialViscosity<D>::PairTerms ArtificialViscosity<D>::pair_terms(const Particles<D>& p,
+                                                                              const EffectSet<D>&) {
   const Settings& s = settings_;
   const Eigen::Index n = p.size();
   alpha_effective_.resize(n);

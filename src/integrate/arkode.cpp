@@ -1,9 +1,5 @@
 #include "sph/arkode.hpp"
 
-#include "sph/json.hpp"
-#include "sph/registry.hpp"
-#include "sph/scene.hpp"
-
 #include <arkode/arkode_erkstep.h>
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
@@ -18,6 +14,10 @@
 #include <sstream>
 #include <stdexcept>
 #include <type_traits>
+
+#include "sph/json.hpp"
+#include "sph/registry.hpp"
+#include "sph/scene.hpp"
 
 namespace sph {
 
@@ -76,8 +76,10 @@ std::string flag_name(long flag) {
 std::string explain(int flag) {
   switch (flag) {
     case ARK_TOO_MUCH_WORK:
-      return "integrator.arkode.max_steps steps were taken in this output interval without reaching its "
-             "end. Raise integrator.arkode.max_steps, loosen integrator.arkode.rtol / integrator.arkode.atol, or check "
+      return "integrator.arkode.max_steps steps were taken in this output interval without "
+             "reaching its "
+             "end. Raise integrator.arkode.max_steps, loosen integrator.arkode.rtol / "
+             "integrator.arkode.atol, or check "
              "whether the step is collapsing (a CFL-limited step shrinks when particles approach "
              "each other or the sound speed grows)";
     case ARK_TOO_MUCH_ACC:
@@ -87,7 +89,8 @@ std::string explain(int flag) {
       return "the local error test failed repeatedly, or with the smallest step ARKODE allows: "
              "the solution is not smooth here (a shock or contact without enough artificial "
              "viscosity/conductivity) or the state is becoming non-physical. Enable "
-             "artificial_viscosity, loosen integrator.arkode.rtol, or use integrator.name = \"leapfrog\"";
+             "artificial_viscosity, loosen integrator.arkode.rtol, or use integrator.name = "
+             "\"leapfrog\"";
     case ARK_CONV_FAILURE:
       return "a nonlinear solver did not converge (not expected for an explicit method); report "
              "this with the scene";
@@ -96,7 +99,8 @@ std::string explain(int flag) {
     case ARK_REPTD_RHSFUNC_ERR:
     case ARK_UNREC_RHSFUNC_ERR:
       return "the right-hand side (density, forces) could not be evaluated at a state ARKODE "
-             "tried; lower integrator.cfl or tighten integrator.arkode.rtol so that stages stay closer "
+             "tried; lower integrator.cfl or tighten integrator.arkode.rtol so that stages stay "
+             "closer "
              "to the last good state";
     case ARK_TOO_CLOSE:
       return "the stop time is too close to the current time to take a step (round-off level); "
@@ -500,8 +504,10 @@ std::unique_ptr<Integrator<D>> make_arkode(const Scene& scene, RightHandSide<D>&
 }  // namespace
 
 IntegratorEntry arkode_entry() {
-  return {"arkode", "SUNDIALS ARKODE ERKStep: explicit Runge-Kutta with error control",
-          &arkode_keys, 1.5, &make_arkode<1>, &make_arkode<2>, &make_arkode<3>};
+  return {"arkode",        "SUNDIALS ARKODE ERKStep: explicit Runge-Kutta with error control",
+          &arkode_keys,    1.5,
+          &make_arkode<1>, &make_arkode<2>,
+          &make_arkode<3>};
 }
 
 }  // namespace sph

@@ -75,13 +75,18 @@ std::unique_ptr<Integrator<D>> make_leapfrog(const Scene& scene, RightHandSide<D
   return std::make_unique<Leapfrog<D>>(rhs, scene.time_steps, scene.fixed_dt);
 }
 
-Schema leapfrog_keys() { return {}; }
+Schema leapfrog_keys() {
+  return {};
+}
 
 }  // namespace
 
 IntegratorEntry leapfrog_entry() {
-  return {"leapfrog", "kick-drift-kick leapfrog, second order, time reversible (the default)",
-          &leapfrog_keys, 1.0, &make_leapfrog<1>, &make_leapfrog<2>, &make_leapfrog<3>};
+  return {
+      "leapfrog",        "kick-drift-kick leapfrog, second order, time reversible (the default)",
+      &leapfrog_keys,    1.0,
+      &make_leapfrog<1>, &make_leapfrog<2>,
+      &make_leapfrog<3>};
 }
 
 }  // namespace sph

@@ -13,12 +13,18 @@ namespace {
 
 std::string type_name(ValueType type) {
   switch (type) {
-    case ValueType::integer: return "an integer";
-    case ValueType::real: return "a number";
-    case ValueType::boolean: return "true or false";
-    case ValueType::string: return "a string";
-    case ValueType::real_list: return "a list of numbers";
-    case ValueType::string_list: return "a list of strings";
+    case ValueType::integer:
+      return "an integer";
+    case ValueType::real:
+      return "a number";
+    case ValueType::boolean:
+      return "true or false";
+    case ValueType::string:
+      return "a string";
+    case ValueType::real_list:
+      return "a list of numbers";
+    case ValueType::string_list:
+      return "a list of strings";
   }
   return "?";
 }
@@ -184,8 +190,9 @@ std::string check_value(const toml::node& value, const KeySpec& spec) {
     case ValueType::real: {
       if (!value.is_number()) return wrong_type;
       const double x = number_of(value);
-      if (!std::isfinite(x)) return "is " + format_number(x) + " but must be a finite number" +
-                                    (allowed_range(spec).empty() ? "" : ", " + allowed_range(spec));
+      if (!std::isfinite(x))
+        return "is " + format_number(x) + " but must be a finite number" +
+               (allowed_range(spec).empty() ? "" : ", " + allowed_range(spec));
       if (!in_range(x)) return "is " + format_number(x) + " but must be " + allowed_range(spec);
       return "";
     }
@@ -243,7 +250,8 @@ void insert_at(toml::table& root, const std::string& path, toml::node&& value) {
 void walk(const toml::table& table, const std::string& prefix, const Schema& schema,
           const std::string& source, std::vector<std::string>& seen) {
   for (auto&& [key, value] : table) {
-    const std::string path = prefix.empty() ? std::string(key.str()) : prefix + "." + std::string(key.str());
+    const std::string path =
+        prefix.empty() ? std::string(key.str()) : prefix + "." + std::string(key.str());
     const KeySpec* spec = find_spec(schema, path);
     if (value.is_table() && !spec) {
       if (!is_table_prefix(schema, path)) {
@@ -273,15 +281,21 @@ void walk(const toml::table& table, const std::string& prefix, const Schema& sch
 
 KeySpec real_key(std::string path, double default_value, std::string description, double minimum,
                  double maximum, bool minimum_exclusive) {
-  KeySpec spec{std::move(path), ValueType::real, format_number(default_value),
-               std::move(description), minimum, maximum, minimum_exclusive, {}, {}};
+  KeySpec spec{std::move(path),
+               ValueType::real,
+               format_number(default_value),
+               std::move(description),
+               minimum,
+               maximum,
+               minimum_exclusive,
+               {},
+               {}};
   if (spec.default_text.find_first_of(".einf") == std::string::npos) spec.default_text += ".0";
   return spec;
 }
 
 KeySpec positive_key(std::string path, double default_value, std::string description) {
-  return real_key(std::move(path), default_value, std::move(description), 0.0, kLargestReal,
-                  true);
+  return real_key(std::move(path), default_value, std::move(description), 0.0, kLargestReal, true);
 }
 
 KeySpec integer_key(std::string path, long default_value, std::string description, long minimum,
@@ -450,8 +464,9 @@ void apply_override(toml::table& document, const std::string& assignment, const 
   const auto equals = assignment.find('=');
   if (line_break != std::string::npos) {
     if (equals == std::string::npos || line_break < equals)
-      throw ConfigError("--set: the key contains a line break or NUL character; give "
-                        "table.key=value on one line");
+      throw ConfigError(
+          "--set: the key contains a line break or NUL character; give "
+          "table.key=value on one line");
     throw ConfigError("--set " + assignment.substr(0, equals) +
                       ": the value contains a line break or NUL character; give the value on "
                       "one line");
@@ -488,8 +503,8 @@ void apply_override(toml::table& document, const std::string& assignment, const 
 void check_key(const toml::node* value, const KeySpec& spec, const std::string& source_name) {
   if (!value) {
     if (!spec.default_text.empty()) return;
-    std::string message = source_name + ": required key '" + spec.path + "' is missing (" +
-                          spec.description + ")";
+    std::string message =
+        source_name + ": required key '" + spec.path + "' is missing (" + spec.description + ")";
     if (!spec.choices.empty()) message += "; choose one of: " + join(spec.choices);
     throw ConfigError(message);
   }
@@ -522,11 +537,15 @@ const toml::node& Config::node(const std::string& path) const {
   return *found;
 }
 
-double Config::real(const std::string& path) const { return number_of(node(path)); }
+double Config::real(const std::string& path) const {
+  return number_of(node(path));
+}
 long Config::integer(const std::string& path) const {
   return static_cast<long>(node(path).value<std::int64_t>().value());
 }
-bool Config::boolean(const std::string& path) const { return node(path).value<bool>().value(); }
+bool Config::boolean(const std::string& path) const {
+  return node(path).value<bool>().value();
+}
 std::string Config::string(const std::string& path) const {
   return node(path).value<std::string>().value();
 }

@@ -2,8 +2,6 @@
 // in include/sph/snapshot.hpp; the particle fields come from one table below.
 #include "sph/snapshot.hpp"
 
-#include "sph/atomic_file.hpp"
-
 #include <fcntl.h>
 #include <hdf5.h>
 #include <unistd.h>
@@ -24,6 +22,7 @@
 #include <utility>
 #include <variant>
 
+#include "sph/atomic_file.hpp"
 #include "sph/config.hpp"
 #include "sph/provenance.hpp"
 
@@ -879,7 +878,9 @@ std::optional<std::vector<double>> header_values(const File& f, hid_t header,
 
 }  // namespace
 
-fs::path snapshot_temporary_path(const fs::path& path) { return temporary_path(path); }
+fs::path snapshot_temporary_path(const fs::path& path) {
+  return temporary_path(path);
+}
 
 template <int D>
 void write_snapshot(const fs::path& path, const Particles<D>& p, const Domain<D>& domain,
@@ -1043,8 +1044,7 @@ std::int64_t initial_conditions_particle_count(const fs::path& path) {
                           "cannot open PartType0/Coordinates");
     Hid space = f.check(H5Dget_space(dataset.get()), H5Sclose, "cannot read its shape");
     std::array<hsize_t, 2> dims{0, 0};
-    if (H5Sget_simple_extent_ndims(space.get()) < 1 ||
-        H5Sget_simple_extent_ndims(space.get()) > 2)
+    if (H5Sget_simple_extent_ndims(space.get()) < 1 || H5Sget_simple_extent_ndims(space.get()) > 2)
       return 0;
     H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr);
     return static_cast<std::int64_t>(dims[0]);

@@ -96,9 +96,9 @@ void jitter_positions(Particles<D>& p, const Domain<D>& domain, double fraction,
   }
 }
 
-#define SPH_INSTANTIATE(D)                                                                   \
-  template VecArray<D> regular_lattice<D>(const Vec<D>&, const Vec<D>&,                      \
-                                          const Eigen::Matrix<int, D, 1>&);                  \
+#define SPH_INSTANTIATE(D)                                                                  \
+  template VecArray<D> regular_lattice<D>(const Vec<D>&, const Vec<D>&,                     \
+                                          const Eigen::Matrix<int, D, 1>&);                 \
   template void jitter_positions<D>(Particles<D>&, const Domain<D>&, double, double, long); \
   template Vec<D> lattice_cell_aspect<D>(Lattice);                                          \
   template VecArray<D> crystal_lattice<D>(Lattice, const Vec<D>&, const Vec<D>&,            \

@@ -67,9 +67,9 @@ struct Sedov {
       const Parameters q(s);
       return analytic::SedovTaylor(dimension, s.eos.gamma, q.energy, q.density);
     } catch (const std::invalid_argument& e) {
-      throw ConfigError(s.source +
-                        ": no Sedov-Taylor solution for eos.gamma = " + std::to_string(s.eos.gamma) +
-                        " in " + std::to_string(dimension) + "D (" + e.what() + ")");
+      throw ConfigError(
+          s.source + ": no Sedov-Taylor solution for eos.gamma = " + std::to_string(s.eos.gamma) +
+          " in " + std::to_string(dimension) + "D (" + e.what() + ")");
     }
   }
 

@@ -11,8 +11,8 @@
 // resolution cannot give both densities exactly, the scene is rejected with
 // the resolutions that would.
 #include <array>
-#include <optional>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "sph/analytic.hpp"
@@ -35,7 +35,9 @@ struct TubeLayout {
   analytic::GasState left, right;
 };
 
-analytic::GasState state_from(const std::vector<double>& v) { return {v[0], v[1], v[2]}; }
+analytic::GasState state_from(const std::vector<double>& v) {
+  return {v[0], v[1], v[2]};
+}
 
 // Equal-mass particles on the same kind of lattice on both sides, each as
 // nearly isotropic as whole numbers of cells allow: the thin state's cells
@@ -51,7 +53,8 @@ TubeLayout layout(const Scene& s) {
   t.left = state_from(c.real_list("problem.left"));
   t.right = state_from(c.real_list("problem.right"));
   t.lattice = lattice_from_name(c.string("problem.lattice"));
-  for (const auto& [key, state] : {std::pair{"problem.left", t.left}, std::pair{"problem.right", t.right}}) {
+  for (const auto& [key, state] :
+       {std::pair{"problem.left", t.left}, std::pair{"problem.right", t.right}}) {
     if (!(state.density > 0.0) || state.pressure < 0.0) {
       std::ostringstream out;
       out << s.source << ": " << key << " = [" << state.density << ", " << state.velocity << ", "
@@ -61,8 +64,8 @@ TubeLayout layout(const Scene& s) {
   }
   if (!(t.interface > 0.0 && t.interface < t.length))
     throw ConfigError(s.source + ": problem.interface = " + std::to_string(t.interface) +
-                      " must lie inside the tube (0, problem.length = " +
-                      std::to_string(t.length) + ")");
+                      " must lie inside the tube (0, problem.length = " + std::to_string(t.length) +
+                      ")");
   const bool left_denser = t.left.density >= t.right.density;
   const double rho_dense = left_denser ? t.left.density : t.right.density;
   const double rho_thin = left_denser ? t.right.density : t.left.density;
@@ -74,8 +77,9 @@ TubeLayout layout(const Scene& s) {
   const int layers = static_cast<int>(c.integer("problem.transverse_layers"));
   if (D > 1 && layers % per_cell != 0)
     throw ConfigError(s.source + ": problem.transverse_layers = " + std::to_string(layers) +
-                      " must be a multiple of " + std::to_string(per_cell) + " for problem.lattice = \"" +
-                      c.string("problem.lattice") + "\" (whole cells across the tube)");
+                      " must be a multiple of " + std::to_string(per_cell) +
+                      " for problem.lattice = \"" + c.string("problem.lattice") +
+                      "\" (whole cells across the tube)");
   const int cells = D == 1 ? 1 : layers / per_cell;
   const int cells_thin =
       D == 1 ? 1 : std::max(1, static_cast<int>(std::lround(cells / std::pow(ratio, 1.0 / D))));
@@ -88,12 +92,11 @@ TubeLayout layout(const Scene& s) {
   auto whole = [](double x) { return std::abs(x - std::round(x)) < 1e-6 * std::max(1.0, x); };
   if (!whole(n_dense) || !whole(n_thin) || std::round(n_thin) < 1) {
     std::ostringstream out;
-    out << s.source << ": problem.resolution = " << s.resolution << " gives " << n_dense
-        << " and " << n_thin << " lattice cells along the two states; both must be whole numbers "
-        << "for equal-mass particles with the exact densities " << rho_dense << " and "
-        << rho_thin << ". Pick a resolution that makes "
-        << extent_dense << " * resolution / " << per_cell << " and " << extent_thin
-        << " * resolution / " << per_cell * along_ratio << " whole";
+    out << s.source << ": problem.resolution = " << s.resolution << " gives " << n_dense << " and "
+        << n_thin << " lattice cells along the two states; both must be whole numbers "
+        << "for equal-mass particles with the exact densities " << rho_dense << " and " << rho_thin
+        << ". Pick a resolution that makes " << extent_dense << " * resolution / " << per_cell
+        << " and " << extent_thin << " * resolution / " << per_cell * along_ratio << " whole";
     if (D > 1) out << " (or change problem.transverse_layers)";
     throw ConfigError(out.str());
   }
@@ -114,8 +117,9 @@ TubeLayout layout(const Scene& s) {
         s.eta * std::pow(volume_thin / lattice_points_per_cell(t.lattice, D), 1.0 / D);
     if (support * h_thin > 0.5 * width) {
       std::ostringstream out;
-      out << s.source << ": the tube is too narrow for the kernel: problem.transverse_layers = "
-          << layers << " gives a width of " << width << " but the low-density state's support "
+      out << s.source
+          << ": the tube is too narrow for the kernel: problem.transverse_layers = " << layers
+          << " gives a width of " << width << " but the low-density state's support "
           << support * h_thin << " needs at least twice that; use problem.transverse_layers >= "
           << per_cell * static_cast<int>(std::ceil(2.0 * support * h_thin / (width / cells)));
       throw ConfigError(out.str());
@@ -135,13 +139,12 @@ TubeLayout layout(const Scene& s) {
 // undisturbed states), the signed relative error of the mean density and
 // pressure of the particles in it, one kernel support (of the largest h
 // there, and the central half at most) in from each edge so that the smeared
-// waves themselves are left out. An L1 norm alone can hide a wrong star state (a pressure jump across
-// the contact); these cannot. A plateau too narrow to measure at this
-// resolution gives no metric.
+// waves themselves are left out. An L1 norm alone can hide a wrong star state (a pressure jump
+// across the contact); these cannot. A plateau too narrow to measure at this resolution gives no
+// metric.
 template <int D>
-void add_plateau_metrics(Comparison& c, const analytic::RiemannSolver& exact,
-                         const Particles<D>& p, double x0, double time, double lo, double hi,
-                         double support) {
+void add_plateau_metrics(Comparison& c, const analytic::RiemannSolver& exact, const Particles<D>& p,
+                         double x0, double time, double lo, double hi, double support) {
   if (exact.vacuum()) return;
   std::vector<double> edges{lo};
   for (double speed : exact.wave_speeds()) {
@@ -155,8 +158,9 @@ void add_plateau_metrics(Comparison& c, const analytic::RiemannSolver& exact,
     const double a = edges[k], b = edges[k + 1];
     const analytic::GasState ea = exact.sample((a - x0) / time + 1e-12);
     const analytic::GasState eb = exact.sample((b - x0) / time - 1e-12);
-    const bool constant = std::abs(ea.density - eb.density) <= 1e-12 * ea.density &&
-                          std::abs(ea.pressure - eb.pressure) <= 1e-12 * std::max(ea.pressure, 1e-300);
+    const bool constant =
+        std::abs(ea.density - eb.density) <= 1e-12 * ea.density &&
+        std::abs(ea.pressure - eb.pressure) <= 1e-12 * std::max(ea.pressure, 1e-300);
     if (!constant || !(ea.pressure > 0.0)) continue;
     double h_max = 0.0;
     for (Eigen::Index i = 0; i < p.size(); ++i)
@@ -193,11 +197,13 @@ void add_plateau_metrics(Comparison& c, const analytic::RiemannSolver& exact,
     where << " over " << n << " particles in " << from << " <= x <= " << to;
     c.metrics.push_back({name + "_density_error", rho / ea.density - 1.0,
                          "(mean density - exact) / exact in the " + name + " state" + where.str()});
-    c.metrics.push_back({name + "_pressure_error", pressure / ea.pressure - 1.0,
-                         "(mean pressure - exact) / exact in the " + name + " state" + where.str()});
+    c.metrics.push_back(
+        {name + "_pressure_error", pressure / ea.pressure - 1.0,
+         "(mean pressure - exact) / exact in the " + name + " state" + where.str()});
   }
   if (star_left && star_right)
-    c.metrics.push_back({"contact_pressure_jump", (*star_right - *star_left) / exact.star_pressure(),
+    c.metrics.push_back({"contact_pressure_jump",
+                         (*star_right - *star_left) / exact.star_pressure(),
                          "(mean P right of the contact - left of it) / exact p*: 0 when the "
                          "pressure is continuous, as it must be"});
 }
@@ -208,12 +214,15 @@ struct ShockTube {
 
   static Schema keys() {
     return {
-        real_list_key("problem.left", "[1.0, 0.0, 1.0]", "left state (density, velocity, pressure)", 3),
-        real_list_key("problem.right", "[0.125, 0.0, 0.1]", "right state (density, velocity, pressure)", 3),
+        real_list_key("problem.left", "[1.0, 0.0, 1.0]", "left state (density, velocity, pressure)",
+                      3),
+        real_list_key("problem.right", "[0.125, 0.0, 0.1]",
+                      "right state (density, velocity, pressure)", 3),
         positive_key("problem.length", 1.0, "tube length L; the box is the double tube [0, 2L)"),
         positive_key("problem.interface", 0.5, "position of the discontinuity in (0, L)"),
         integer_key("problem.transverse_layers", 20,
-                    "2D/3D: lattice layers of the denser state across the tube (periodic)", 1, 1000),
+                    "2D/3D: lattice layers of the denser state across the tube (periodic)", 1,
+                    1000),
         string_key("problem.lattice", "bcc",
                    "2D/3D: lattice of both states (bcc keeps its density estimate when a 1D "
                    "wave stretches it; cubic does not)",
@@ -282,8 +291,8 @@ struct ShockTube {
     const analytic::RiemannSolver exact(t.left, t.right, s.eos.gamma);
     // Part of [0, L] that neither the tube's own waves leaving it nor the
     // mirror tube's waves have reached, less two kernel supports.
-    const double margin = 2.0 * s.kernel.support() *
-                          (p.size() ? p.smoothing_length.maxCoeff() : 0.0);
+    const double margin =
+        2.0 * s.kernel.support() * (p.size() ? p.smoothing_length.maxCoeff() : 0.0);
     const double x0 = t.interface;
     const double mirror_left = -x0 - exact.leftmost_speed() * time;
     const double mirror_right = 2.0 * t.length - x0 - exact.rightmost_speed() * time;
@@ -294,13 +303,13 @@ struct ShockTube {
     // Moving states collide with (or leave) their mirror images at x = 0 and
     // x = L, which then act as walls: keep out of what those waves reached.
     if (t.left.velocity != 0.0) {
-      const analytic::RiemannSolver end({t.left.density, -t.left.velocity, t.left.pressure},
-                                        t.left, s.eos.gamma);
+      const analytic::RiemannSolver end({t.left.density, -t.left.velocity, t.left.pressure}, t.left,
+                                        s.eos.gamma);
       lo = std::max(lo, end.rightmost_speed() * time + margin);
     }
     if (t.right.velocity != 0.0) {
-      const analytic::RiemannSolver end(t.right, {t.right.density, -t.right.velocity,
-                                                  t.right.pressure}, s.eos.gamma);
+      const analytic::RiemannSolver end(
+          t.right, {t.right.density, -t.right.velocity, t.right.pressure}, s.eos.gamma);
       hi = std::min(hi, t.length + end.leftmost_speed() * time - margin);
     }
     double err[3] = {0, 0, 0}, scale[3] = {0, 0, 0};
@@ -308,8 +317,8 @@ struct ShockTube {
     for (Eigen::Index i = 0; i < p.size(); ++i) {
       const double x = p.position(0, i);
       if (x < lo || x > hi) continue;
-      const analytic::GasState e = time > 0 ? exact.sample((x - x0) / time)
-                                            : (x < x0 ? t.left : t.right);
+      const analytic::GasState e =
+          time > 0 ? exact.sample((x - x0) / time) : (x < x0 ? t.left : t.right);
       const double sim[3] = {p.density[i], p.velocity(0, i), p.pressure[i]};
       const double ex[3] = {e.density, e.velocity, e.pressure};
       for (int q = 0; q < 3; ++q) {
@@ -341,8 +350,8 @@ struct ShockTube {
     ExactProfile out{"x", {"density", "velocity", "pressure", "internal_energy"}, {}};
     for (int k = 0; k < samples; ++k) {
       const double x = t.length * (k + 0.5) / samples;
-      const analytic::GasState e = time > 0 ? exact.sample((x - t.interface) / time)
-                                            : (x < t.interface ? t.left : t.right);
+      const analytic::GasState e =
+          time > 0 ? exact.sample((x - t.interface) / time) : (x < t.interface ? t.left : t.right);
       const double u = e.density > 0 ? e.pressure / ((s.eos.gamma - 1.0) * e.density) : 0.0;
       out.rows.push_back({x, e.density, e.velocity, e.pressure, u});
     }
@@ -352,6 +361,8 @@ struct ShockTube {
 
 }  // namespace
 
-ProblemGenerator shock_tube_generator() { return make_generator<ShockTube>(); }
+ProblemGenerator shock_tube_generator() {
+  return make_generator<ShockTube>();
+}
 
 }  // namespace sph

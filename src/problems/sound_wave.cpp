@@ -42,7 +42,7 @@ struct SoundWave {
           amplitude(s.config.real("problem.amplitude")),
           k(2.0 * std::numbers::pi * static_cast<double>(s.config.integer("problem.wavelengths"))),
           c(s.eos.kind == EquationOfState::Kind::isothermal ? s.eos.sound_speed
-                                                             : std::sqrt(s.eos.gamma * P0 / rho0)) {}
+                                                            : std::sqrt(s.eos.gamma * P0 / rho0)) {}
     double phase(double x, double t) const { return std::sin(k * (x - c * t)); }
   };
 
@@ -52,7 +52,8 @@ struct SoundWave {
     const double rho0 = wave.rho0, P0 = wave.P0, A = wave.amplitude, k = wave.k, c = wave.c;
     const long per_axis = std::lround(s.resolution);
     if (std::abs(per_axis - s.resolution) > 1e-9 || per_axis < 4)
-      throw ConfigError(s.source + ": problem.resolution must be a whole number >= 4 for the unit box");
+      throw ConfigError(s.source +
+                        ": problem.resolution must be a whole number >= 4 for the unit box");
     InitialState<D> out;
     out.domain.lower.setZero();
     out.domain.upper.setOnes();
@@ -73,7 +74,9 @@ struct SoundWave {
       const double phase = std::sin(k * p.position(0, i));
       const double rho = rho0 * (1.0 + A * phase);
       p.velocity(0, i) = c * A * phase;
-      const double P = s.eos.kind == EquationOfState::Kind::isothermal ? c * c * rho : P0 * std::pow(rho / rho0, s.eos.gamma);
+      const double P = s.eos.kind == EquationOfState::Kind::isothermal
+                           ? c * c * rho
+                           : P0 * std::pow(rho / rho0, s.eos.gamma);
       p.internal_energy[i] = eos.internal_energy(rho, P);
       p.mass[i] = mass;
       p.id[i] = i;
@@ -108,7 +111,8 @@ struct SoundWave {
     for (int j = 0; j < samples; ++j) {
       const double x = (j + 0.5) / samples;
       const double phase = wave.phase(x, time);
-      out.rows.push_back({x, wave.rho0 * (1.0 + wave.amplitude * phase), wave.c * wave.amplitude * phase});
+      out.rows.push_back(
+          {x, wave.rho0 * (1.0 + wave.amplitude * phase), wave.c * wave.amplitude * phase});
     }
     return out;
   }
@@ -133,7 +137,8 @@ struct UniformBox {
   static InitialState<D> generate(const Scene& s) {
     const long per_axis = std::lround(s.resolution);
     if (std::abs(per_axis - s.resolution) > 1e-9 || per_axis < 2)
-      throw ConfigError(s.source + ": problem.resolution must be a whole number >= 2 for the unit box");
+      throw ConfigError(s.source +
+                        ": problem.resolution must be a whole number >= 2 for the unit box");
     InitialState<D> out;
     out.domain.lower.setZero();
     out.domain.upper.setOnes();
@@ -156,7 +161,11 @@ struct UniformBox {
 
 }  // namespace
 
-ProblemGenerator sound_wave_generator() { return make_generator<SoundWave>(); }
-ProblemGenerator uniform_box_generator() { return make_generator<UniformBox>(); }
+ProblemGenerator sound_wave_generator() {
+  return make_generator<SoundWave>();
+}
+ProblemGenerator uniform_box_generator() {
+  return make_generator<UniformBox>();
+}
 
 }  // namespace sph

@@ -2,9 +2,6 @@
 // a fresh temporary folder per test, stdout, stderr and the exit status.
 // Runs are tiny (resolution 80, t = 0.01: 90 particles, a few steps).
 #include <gtest/gtest.h>
-
-#include "../support/messages.hpp"
-#include "../support/python.hpp"
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -20,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "../support/messages.hpp"
+#include "../support/python.hpp"
 #include "sph/json.hpp"
 #include "sph/kernel.hpp"
 #include "sph/registry.hpp"
@@ -30,18 +29,17 @@ namespace {
 
 // "artificial_viscosity, artificial_conductivity, ...": how an error lists the
 // effects, from the registry.
-std::string effect_names_text() {
+const std::string kEffectNames = [] {
   std::string text;
   for (const auto& name : sph::names_of(sph::effect_entries()))
     text += (text.empty() ? "" : ", ") + name;
   return text;
-}
+}();
 
 using sph::testing_support::contains;
 
 const std::string kBinary = SPH_BINARY;
 const std::string kTinyRun = "--set time.end=0.01 --set problem.resolution=80";
-
 
 std::string read_file(const fs::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -251,7 +249,8 @@ TEST_F(Cli, KernelsPrintsEveryKernelAndDimension) {
   EXPECT_EQ(names.size(), 6u);
   EXPECT_EQ(rows, 18) << r.out;
   // Without --eta each row shows the kernel's default for its dimension.
-  EXPECT_TRUE(std::regex_search(r.out, std::regex(R"(\ncubic_spline\s+3\s+2\s+\S+\s+\S+\s+1\.28\s)")))
+  EXPECT_TRUE(
+      std::regex_search(r.out, std::regex(R"(\ncubic_spline\s+3\s+2\s+\S+\s+\S+\s+1\.28\s)")))
       << r.out;
   EXPECT_TRUE(contains(run("kernels --eta 1.5").out, "neighbours for eta = 1.5"));
 }
@@ -427,7 +426,7 @@ INSTANTIATE_TEST_SUITE_P(
         BadScene{"unknown_effect",
                  "",
                  "--set 'effects.enabled=[\"magic\"]'",
-                 {"'magic'", effect_names_text()}},
+                 {"'magic'", kEffectNames.c_str()}},
         BadScene{
             "effect_not_enabled",
             "[problem]\ngenerator = \"shock_tube\"\n[effects.artificial_viscosity]\nalpha = 1.0\n",
@@ -742,8 +741,8 @@ TEST_F(Cli, LogIntervalZeroLogsEveryStep) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_TRUE(contains(r.out, "step 1  t ")) << r.out;
   EXPECT_TRUE(contains(r.out, "step 2  t ")) << r.out;
-  const Result quiet = run("run sod " + kTinyRun + " --quiet --log-interval 0 --out " +
-                           quote(dir() / "quiet"));
+  const Result quiet =
+      run("run sod " + kTinyRun + " --quiet --log-interval 0 --out " + quote(dir() / "quiet"));
   ASSERT_EQ(quiet.status, 0) << quiet.err;
   EXPECT_FALSE(contains(quiet.out, "step 1  t ")) << quiet.out;
   EXPECT_FALSE(contains(quiet.out, "wrote snapshot")) << quiet.out;
@@ -752,11 +751,11 @@ TEST_F(Cli, LogIntervalZeroLogsEveryStep) {
 TEST_F(Cli, ThreadsAreSetAndRecordedInTheSummary) {
   for (const char* threads : {"1", "2"}) {
     const fs::path out = dir() / threads;
-    const Result r = run("run sod " + kTinyRun + " --quiet --threads " + threads + " --out " +
-                         quote(out));
+    const Result r =
+        run("run sod " + kTinyRun + " --quiet --threads " + threads + " --out " + quote(out));
     ASSERT_EQ(r.status, 0) << r.err;
-    EXPECT_TRUE(contains(read_file(out / "summary.json"),
-                         std::string("\"threads\": \"") + threads + "\""))
+    EXPECT_TRUE(
+        contains(read_file(out / "summary.json"), std::string("\"threads\": \"") + threads + "\""))
         << read_file(out / "summary.json");
   }
 }
@@ -781,8 +780,8 @@ TEST_F(Cli, MapOfAUniform2DBoxIsFlatAndBadRequestsExitTwo) {
              "density = 2.0\n[time]\nend = 0.001\n[output]\nevery = 0\n");
   ASSERT_EQ(run("run " + quote(scene) + " --quiet --out " + quote(dir() / "box")).status, 0);
   const fs::path grid = dir() / "map.txt";
-  const Result r = run("map " + quote(dir() / "box" / "snapshot_0001.h5") + " --pixels 20 --out " +
-                       quote(grid));
+  const Result r =
+      run("map " + quote(dir() / "box" / "snapshot_0001.h5") + " --pixels 20 --out " + quote(grid));
   ASSERT_EQ(r.status, 0) << r.err;
   std::istringstream lines(read_file(grid));
   std::string header;
@@ -798,8 +797,8 @@ TEST_F(Cli, MapOfAUniform2DBoxIsFlatAndBadRequestsExitTwo) {
   EXPECT_EQ(count, 400);
 
   ASSERT_EQ(run("run sod " + kTinyRun + " --quiet --out " + quote(dir() / "sod")).status, 0);
-  const Result one_d = run("map " + quote(dir() / "sod" / "snapshot_0001.h5") + " --out " +
-                           quote(dir() / "m1.txt"));
+  const Result one_d =
+      run("map " + quote(dir() / "sod" / "snapshot_0001.h5") + " --out " + quote(dir() / "m1.txt"));
   EXPECT_EQ(one_d.status, 2);
   EXPECT_TRUE(contains(one_d.err, "2D or 3D")) << one_d.err;
   const Result bad_field = run("map " + quote(dir() / "box" / "snapshot_0001.h5") +

@@ -163,8 +163,7 @@ TEST(FileInitialConditions, SwiftMakeIcLayoutRunsCloseToTheGenerator) {
   TempFolder folder("file_ic_swift"), a("file_ic_swift_generator"), b("file_ic_swift_file");
   fs::create_directories(folder.path());
   const InitialState<1> state = generate_initial_state<1>(generated);
-  const double swift_h_per_h =
-      2.0 * generated.kernel.standard_deviation();
+  const double swift_h_per_h = 2.0 * generated.kernel.standard_deviation();
   const fs::path file = folder.path() / "sodShock.hdf5";
   write_ic(file, swift_layout(state, swift_h_per_h));
   const InitialState<1> read = generate_initial_state<1>(from_file(generated, file, folder.path()));

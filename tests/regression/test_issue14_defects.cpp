@@ -279,10 +279,10 @@ INSTANTIATE_TEST_SUITE_P(Defect11Newline, Refused,
 TEST(Defect5NotFinite, AFiniteButUnreachableEndTimeIsRefusedBeforeRunning) {
   ScratchFolder scratch(tag());
   const fs::path out = scratch.path() / "out";
-  const ProcessResult r =
-      sph_run(scratch.path(), {"run", "sod", "--set", "time.end=1e50", "--set", "output.every=0",
-                               "--out", out.string()},
-              ProcessOptions{20, -1});
+  const ProcessResult r = sph_run(
+      scratch.path(),
+      {"run", "sod", "--set", "time.end=1e50", "--set", "output.every=0", "--out", out.string()},
+      ProcessOptions{20, -1});
   EXPECT_FALSE(r.timed_out);
   expect_refused(r, "time.end = 1e+50 needs about", out);
   EXPECT_TRUE(contains(r.err, "time.max_steps"));

@@ -43,14 +43,15 @@ bool is_png(const std::filesystem::path& path) {
 TEST(Plot, Draws2DMapConservationAndMovieFrames) {
   if (!python_with_h5py()) GTEST_SKIP() << "no Python with h5py, numpy and matplotlib";
   TempFolder out("plot_sedov_2d");
-  run_in(named_scene("sedov", {"problem.dimension=2", "problem.resolution=16", "output.every=0.025"}),
-         out.path());
+  run_in(
+      named_scene("sedov", {"problem.dimension=2", "problem.resolution=16", "output.every=0.025"}),
+      out.path());
   const std::string command = std::string(SPH_PYTHON_TOOLS) + "/plot " + out.path().string() +
                               " --sph " + SPH_BINARY + " --pixels 48 --movie > /dev/null 2>&1";
   ASSERT_EQ(std::system(command.c_str()), 0) << command;
-  for (const char* name : {"snapshot_0002.png", "snapshot_0002_map.png", "conservation.png",
-                           "frames/frame_0000.png", "frames/frame_0001.png",
-                           "frames/frame_0002.png"})
+  for (const char* name :
+       {"snapshot_0002.png", "snapshot_0002_map.png", "conservation.png", "frames/frame_0000.png",
+        "frames/frame_0001.png", "frames/frame_0002.png"})
     EXPECT_TRUE(is_png(out.path() / name)) << name;
   EXPECT_FALSE(std::filesystem::exists(out.path() / "frames/frame_0003.png"));
   if (std::system("command -v ffmpeg >/dev/null 2>&1") == 0)

@@ -2,9 +2,9 @@
 // uninterrupted run ends (leapfrog with a fixed step count).
 #include <gtest/gtest.h>
 
-#include "../support/scene_runner.hpp"
 #include <fstream>
 
+#include "../support/scene_runner.hpp"
 #include "sph/right_hand_side.hpp"
 #include "sph/snapshot.hpp"
 
@@ -77,8 +77,8 @@ using namespace sph;
 using namespace sph::testing_support;
 
 TEST(Restart, InItsOwnFolderKeepsTheEarlierOutputs) {
-  const Scene scene = named_scene("sod", {"problem.resolution=80", "time.end=0.04",
-                                          "output.every=0.01"});
+  const Scene scene =
+      named_scene("sod", {"problem.resolution=80", "time.end=0.04", "output.every=0.01"});
   TempFolder out("restart_in_place");
   const RunResult first = run_in(scene, out.path());
   ASSERT_EQ(first.snapshots.size(), 5u);

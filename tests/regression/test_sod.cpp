@@ -71,9 +71,9 @@ void check_multi_d_tube(int dimension, int coarse_resolution) {
     double worst = 0.0;
     std::cout << "[sod " << dimension << "D res " << resolution << ", " << r.particles
               << " particles] L1 density " << l1 << ", contact pressure jump " << jump;
-    for (const char* name : {"star_left_pressure_error", "star_left_density_error",
-                             "star_right_pressure_error", "star_right_density_error",
-                             "right_pressure_error", "right_density_error"}) {
+    for (const char* name :
+         {"star_left_pressure_error", "star_left_density_error", "star_right_pressure_error",
+          "star_right_density_error", "right_pressure_error", "right_density_error"}) {
       const double e = metric(r, name);
       std::cout << ", " << name << " " << e;
       EXPECT_LT(std::abs(e), 0.03) << name << " at resolution " << resolution;
@@ -90,9 +90,13 @@ void check_multi_d_tube(int dimension, int coarse_resolution) {
   }
 }
 
-TEST(SodRegression, TwoDimensionalTubeHasTheExactStarStates) { check_multi_d_tube(2, 192); }
+TEST(SodRegression, TwoDimensionalTubeHasTheExactStarStates) {
+  check_multi_d_tube(2, 192);
+}
 
-TEST(SodRegression, ThreeDimensionalTubeHasTheExactStarStates) { check_multi_d_tube(3, 96); }
+TEST(SodRegression, ThreeDimensionalTubeHasTheExactStarStates) {
+  check_multi_d_tube(3, 96);
+}
 
 TEST(SodRegression, ArkodeMatchesLeapfrogAndItsEnergyErrorFallsWithRtol) {
   const RunResult leapfrog = run_sod({"problem.resolution=200"}, "lf");

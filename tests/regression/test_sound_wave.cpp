@@ -6,8 +6,8 @@
 #include <set>
 
 #include "../support/scene_runner.hpp"
-#include "sph/registry.hpp"
 #include "sph/problems.hpp"
+#include "sph/registry.hpp"
 
 namespace {
 

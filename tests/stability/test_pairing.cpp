@@ -18,8 +18,8 @@
 
 #include "sph/integrate.hpp"
 #include "sph/problems.hpp"
-#include "sph/solver.hpp"
 #include "sph/scene.hpp"
+#include "sph/solver.hpp"
 
 namespace {
 
@@ -84,8 +84,9 @@ Pairing evolve(const std::string& kernel, double eta) {
     rhs.check_state(p, t, out.steps);
   }
   out.final = min_pair_distance(p, state.domain) / spacing;
-  out.energy_error = std::abs(compute_totals(p, rhs.effects()).total_energy() - start.total_energy()) /
-                     start.total_energy();
+  out.energy_error =
+      std::abs(compute_totals(p, rhs.effects()).total_energy() - start.total_energy()) /
+      start.total_energy();
   return out;
 }
 

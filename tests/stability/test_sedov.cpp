@@ -121,7 +121,8 @@ TEST(StabilitySedov, MostParticlesCouldTakeMuchLongerSteps) {
     const double fraction = (dt > 4.0 * global).cast<double>().mean();
     // The same among the particles the shock has reached (r < R): not only
     // the cold ambient gas could step longer.
-    const double R = analytic::SedovTaylor(2, c.scene.eos.gamma, 1.0, 1.0).shock_radius(snap.info.time);
+    const double R =
+        analytic::SedovTaylor(2, c.scene.eos.gamma, 1.0, 1.0).shock_radius(snap.info.time);
     long inside = 0, inside_long = 0;
     double inside_max = 0.0;
     for (Eigen::Index i = 0; i < p.size(); ++i) {

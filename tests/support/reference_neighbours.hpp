@@ -22,8 +22,8 @@ namespace sph {
 // some H h_i exceeds cells.radius_limit().
 template <int D>
 inline void build_symmetric_neighbours(const CellList<D>& cells, const VecArray<D>& positions,
-                                const ScalarArray& smoothing_length, double support,
-                                const Domain<D>& domain, NeighbourList& list) {
+                                       const ScalarArray& smoothing_length, double support,
+                                       const Domain<D>& domain, NeighbourList& list) {
   const Eigen::Index n = positions.cols();
   list.offset.assign(n + 1, 0);
   list.index.clear();
@@ -68,15 +68,15 @@ inline void build_symmetric_neighbours(const CellList<D>& cells, const VecArray<
 // symmetric, else h_i.
 template <int D>
 inline NeighbourList brute_force_neighbours(const VecArray<D>& positions,
-                                     const ScalarArray& smoothing_length, double support,
-                                     const Domain<D>& domain, bool symmetric) {
+                                            const ScalarArray& smoothing_length, double support,
+                                            const Domain<D>& domain, bool symmetric) {
   NeighbourList list;
   const Eigen::Index n = positions.cols();
   for (Eigen::Index i = 0; i < n; ++i) {
     for (Eigen::Index j = 0; j < n; ++j) {
       if (i == j) continue;
-      const double h = symmetric ? std::max(smoothing_length[i], smoothing_length[j])
-                                 : smoothing_length[i];
+      const double h =
+          symmetric ? std::max(smoothing_length[i], smoothing_length[j]) : smoothing_length[i];
       const double r2 = domain.separation(positions.col(i), positions.col(j)).squaredNorm();
       if (r2 < support * support * h * h) list.index.push_back(static_cast<std::int32_t>(j));
     }

@@ -30,12 +30,12 @@
 #include <vector>
 
 #include "sph/arkode.hpp"
-#include "sph/solver.hpp"
 #include "sph/integrate.hpp"
 #include "sph/problems.hpp"
 #include "sph/scene.hpp"
 #include "sph/simulation.hpp"
 #include "sph/snapshot.hpp"
+#include "sph/solver.hpp"
 
 namespace {
 
@@ -397,7 +397,8 @@ TEST_F(ArkodeLeapfrog, AgreeOnASoundWave2D) {
 // Failures.
 
 TEST_F(ArkodeFailure, TooFewMaxStepsNamesArkTooMuchWork) {
-  const sph::Scene scene = wave_scene(1, 32, "[integrator]\nname = \"arkode\"\n[integrator.arkode]\nmax_steps = 2\n");
+  const sph::Scene scene =
+      wave_scene(1, 32, "[integrator]\nname = \"arkode\"\n[integrator.arkode]\nmax_steps = 2\n");
   Problem<1> problem(scene);
   auto& integrator = problem.solver.integrator();
   Particles<1>& p = problem.state.particles;
@@ -435,9 +436,8 @@ TEST_F(ArkodeFailure, RightHandSideExceptionIsRethrown) {
     p.smoothing_length[i] = 1.2 / n;
   }
   p.velocity(0, n - 1) = 1e3;  // the last particle, away from the others
-  sph::RightHandSide<1> rhs(
-      domain, sph::Kernel::from_name("cubic_spline", 1), sph::DensitySettings{},
-      sph::EquationOfState{}, sph::EffectSettings{});
+  sph::RightHandSide<1> rhs(domain, sph::Kernel::from_name("cubic_spline", 1),
+                            sph::DensitySettings{}, sph::EquationOfState{}, sph::EffectSettings{});
   Arkode<1> arkode(rhs, ArkodeSettings{});
   arkode.initialise(p, 0.0);
   EXPECT_THROW(
@@ -458,9 +458,9 @@ TEST_F(ArkodeFailure, RightHandSideExceptionIsRethrown) {
 
 TEST_F(ArkodeConfig, FactoryBuildsEveryMethodTheSchemaAccepts) {
   for (const sph::ArkodeMethod& method : sph::arkode_methods()) {
-    const sph::Scene scene =
-        wave_scene(1, 8, "[integrator]\nname = \"arkode\"\n[integrator.arkode]\nmethod = \"" +
-                               method.name + "\"\n");
+    const sph::Scene scene = wave_scene(
+        1, 8,
+        "[integrator]\nname = \"arkode\"\n[integrator.arkode]\nmethod = \"" + method.name + "\"\n");
     Problem<1> problem(scene);
     auto& integrator = problem.solver.integrator();
     EXPECT_NE(dynamic_cast<Arkode<1>*>(&integrator), nullptr) << method.name;
@@ -493,8 +493,8 @@ TEST_F(ArkodeConfig, BadValuesAreConfigErrorsNamingTheKey) {
 // ARKODE's keys were once integrator.method, rtol, atol and max_steps: a
 // scene that still says so is told where they went.
 TEST_F(ArkodeConfig, TheOldKeysNameTheirNewPlace) {
-  for (const char* key : {"method = \"dormand_prince_5\"", "rtol = 1e-5", "atol = 1e-9",
-                          "max_steps = 10"}) {
+  for (const char* key :
+       {"method = \"dormand_prince_5\"", "rtol = 1e-5", "atol = 1e-9", "max_steps = 10"}) {
     const std::string name = std::string(key).substr(0, std::string(key).find(' '));
     expect_config_error(std::string(key) + "\n", "'integrator.arkode." + name + "'");
   }

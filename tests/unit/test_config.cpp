@@ -2,12 +2,11 @@
 // text typed in each test, and the messages a user would read.
 #include <gtest/gtest.h>
 
-#include "../support/messages.hpp"
-
 #include <limits>
 #include <string>
 #include <vector>
 
+#include "../support/messages.hpp"
 #include "sph/config.hpp"
 
 namespace {
@@ -35,7 +34,6 @@ sph::Schema test_schema() {
   };
 }
 
-
 std::string load_error(const std::string& text, const std::string& name = "scene.toml") {
   return config_error_of([&] { Config(sph::parse_toml(text, name), test_schema(), name); });
 }
@@ -43,7 +41,6 @@ std::string load_error(const std::string& text, const std::string& name = "scene
 Config load(const std::string& text) {
   return Config(sph::parse_toml(text, "scene.toml"), test_schema(), "scene.toml");
 }
-
 
 TEST(Config, FillsDefaultsAndKeepsGivenValues) {
   const Config c = load("[problem]\ngenerator = \"sound_wave\"\n[kernel]\neta = 1.5\n");

@@ -34,11 +34,11 @@
 #include <string>
 #include <vector>
 
+#include "../support/reference_neighbours.hpp"
 #include "sph/density.hpp"
 #include "sph/domain.hpp"
 #include "sph/kernel.hpp"
 #include "sph/neighbours.hpp"
-#include "../support/reference_neighbours.hpp"
 #include "sph/particles.hpp"
 #include "sph/problems.hpp"
 
@@ -208,9 +208,15 @@ void check_uniform_lattice(int per_axis, double rho_tolerance, double omega_tole
 // spline at h = 1.2 dx (reproduced by hand above), which no solver can
 // improve; in 1D, (2/3)(1 + 2 w(1/1.2) + 2 w(2/1.2)) / 1.2 = 1.0018, so 1D
 // is checked to 2e-3.
-TEST(DensityLattice, Uniform1D) { check_uniform_lattice<1>(64, 2e-3, 2.5e-2); }
-TEST(DensityLattice, Uniform2D) { check_uniform_lattice<2>(24, 1e-3, 2.5e-2); }
-TEST(DensityLattice, Uniform3D) { check_uniform_lattice<3>(12, 1e-3, 2.5e-2); }
+TEST(DensityLattice, Uniform1D) {
+  check_uniform_lattice<1>(64, 2e-3, 2.5e-2);
+}
+TEST(DensityLattice, Uniform2D) {
+  check_uniform_lattice<2>(24, 1e-3, 2.5e-2);
+}
+TEST(DensityLattice, Uniform3D) {
+  check_uniform_lattice<3>(12, 1e-3, 2.5e-2);
+}
 
 // ---------------------------------------------------------------------------
 // A jump of 8 in density across x = 1 (and across x = 0 = 2 by periodicity):
@@ -371,7 +377,8 @@ void check_start_guesses(int per_axis, Boundary second_axis) {
   Particles<D> reference = initial;
   reference.smoothing_length.setConstant(good);
   CellList<D> cells;
-  const DensityStatistics good_stats = sph::compute_density(reference, domain, kernel, settings, cells);
+  const DensityStatistics good_stats =
+      sph::compute_density(reference, domain, kernel, settings, cells);
   expect_consistent(reference, cells, kernel, settings, 2.0 * settings.tolerance);
 
   for (double factor : {0.1, 10.0}) {
@@ -392,9 +399,15 @@ void check_start_guesses(int per_axis, Boundary second_axis) {
 // A guess is clamped below the largest h the box allows (H h = half a
 // periodic side): 10× too large fits in 1D and 2D; the 3D box of 12³ caps it
 // at 2.5×, a box large enough for 10× (48³) costs 100× more.
-TEST(DensityStartGuess, TenTimesOffBothWays1D) { check_start_guesses<1>(200, Boundary::open); }
-TEST(DensityStartGuess, TenTimesOffBothWays2D) { check_start_guesses<2>(48, Boundary::open); }
-TEST(DensityStartGuess, TenTimesOffBothWays3D) { check_start_guesses<3>(12, Boundary::periodic); }
+TEST(DensityStartGuess, TenTimesOffBothWays1D) {
+  check_start_guesses<1>(200, Boundary::open);
+}
+TEST(DensityStartGuess, TenTimesOffBothWays2D) {
+  check_start_guesses<2>(48, Boundary::open);
+}
+TEST(DensityStartGuess, TenTimesOffBothWays3D) {
+  check_start_guesses<3>(12, Boundary::periodic);
+}
 
 TEST(DensityStartGuess, RootJustBelowTheBoxLimit) {
   // Twelve particles on a periodic line; the one at 0.5262 is far from the

@@ -115,9 +115,9 @@ TEST(ConductivitySwitch, GrowsAtAJumpInEnergyOnlyAndIsHeldDownInShocks) {
   rhs.evaluate(p);
   EXPECT_EQ(p.alpha_u.maxCoeff(), 0.0);  // every particle starts at the floor
   rhs.advance_effects(p, 1e-3);
-  EXPECT_GT(p.alpha_u[99], 0.01);   // next to the jump (and at the periodic one)
+  EXPECT_GT(p.alpha_u[99], 0.01);  // next to the jump (and at the periodic one)
   EXPECT_GT(p.alpha_u[100], 0.01);
-  EXPECT_EQ(p.alpha_u[50], 0.0);    // uniform u: no source
+  EXPECT_EQ(p.alpha_u[50], 0.0);  // uniform u: no source
   EXPECT_EQ(p.alpha_u[150], 0.0);
 
   // Where the viscosity switch is fully on, conduction is held to zero.

@@ -198,7 +198,8 @@ TEST(HydroEffects, ViscosityHeatsAConvergingFlowAndConductivityCoolsHotSpots) {
   pressure_only.evaluate(p);
   viscous.evaluate(q);
   double extra_heating = 0.0;
-  for (Eigen::Index i = 0; i < p.size(); ++i) extra_heating += p.mass[i] * (q.du_dt[i] - p.du_dt[i]);
+  for (Eigen::Index i = 0; i < p.size(); ++i)
+    extra_heating += p.mass[i] * (q.du_dt[i] - p.du_dt[i]);
   EXPECT_GT(extra_heating, 0.0);
 
   // A hot particle in a cold uniform gas at rest loses energy to conduction.

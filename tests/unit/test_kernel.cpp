@@ -84,13 +84,16 @@ struct GaussLegendre {
     const double width = (b - a) / panels;
     for (int p = 0; p < panels; ++p) {
       const double mid = a + (p + 0.5) * width, half = 0.5 * width;
-      for (std::size_t i = 0; i < nodes.size(); ++i) sum += weights[i] * half * f(mid + half * nodes[i]);
+      for (std::size_t i = 0; i < nodes.size(); ++i)
+        sum += weights[i] * half * f(mid + half * nodes[i]);
     }
     return sum;
   }
 };
 
-double sphere_surface(int d) { return d == 1 ? 2.0 : (d == 2 ? 2.0 * kPi : 4.0 * kPi); }
+double sphere_surface(int d) {
+  return d == 1 ? 2.0 : (d == 2 ? 2.0 * kPi : 4.0 * kPi);
+}
 
 // ∫_0^H w(q) q^power dq, panel by panel between the kernel's knots.
 double radial_moment(const Kernel& k, int power) {
@@ -98,7 +101,8 @@ double radial_moment(const Kernel& k, int power) {
   double sum = 0.0;
   const auto& knots = k.knots();
   for (std::size_t i = 0; i + 1 < knots.size(); ++i)
-    sum += rule.integrate([&](double q) { return k.w(q) * std::pow(q, power); }, knots[i], knots[i + 1]);
+    sum += rule.integrate([&](double q) { return k.w(q) * std::pow(q, power); }, knots[i],
+                          knots[i + 1]);
   return sum;
 }
 
@@ -107,12 +111,15 @@ long double integer_power(long double x, int n) {
   for (int i = 0; i < n; ++i) p *= x;
   return p;
 }
-long double positive_power(long double x, int n) { return x > 0.0L ? integer_power(x, n) : 0.0L; }
+long double positive_power(long double x, int n) {
+  return x > 0.0L ? integer_power(x, n) : 0.0L;
+}
 
 // The textbook definitions in factored form (Monaghan & Lattanzio 1985 M4;
 // Schoenberg M5/M6; Wendland 1995 with x = q/2 as in Dehnen & Aly 2012).
 long double reference_w(const std::string& name, int d, long double q) {
-  if (name == "cubic_spline") return 0.25L * positive_power(2.0L - q, 3) - positive_power(1.0L - q, 3);
+  if (name == "cubic_spline")
+    return 0.25L * positive_power(2.0L - q, 3) - positive_power(1.0L - q, 3);
   if (name == "quartic_spline")
     return positive_power(2.5L - q, 4) - 5.0L * positive_power(1.5L - q, 4) +
            10.0L * positive_power(0.5L - q, 4);
@@ -122,7 +129,8 @@ long double reference_w(const std::string& name, int d, long double q) {
   const long double x = q / 2.0L;
   if (x >= 1.0L) return 0.0L;
   const long double u = 1.0L - x;
-  if (name == "wendland_c2") return d == 1 ? integer_power(u, 3) * (1 + 3 * x) : integer_power(u, 4) * (1 + 4 * x);
+  if (name == "wendland_c2")
+    return d == 1 ? integer_power(u, 3) * (1 + 3 * x) : integer_power(u, 4) * (1 + 4 * x);
   if (name == "wendland_c4")
     return d == 1 ? integer_power(u, 5) * (1 + 5 * x + 8 * x * x)
                   : integer_power(u, 6) * (1 + 6 * x + 35.0L / 3.0L * x * x);
@@ -135,12 +143,12 @@ long double reference_w(const std::string& name, int d, long double q) {
 // Published normalisations for w as defined above (support H = 2 for Wendland).
 double published_sigma(const std::string& name, int d) {
   const double table[6][3] = {
-      {2.0 / 3.0, 10.0 / (7.0 * kPi), 1.0 / kPi},                          // cubic M4
-      {1.0 / 24.0, 96.0 / (1199.0 * kPi), 1.0 / (20.0 * kPi)},             // quartic M5
-      {1.0 / 120.0, 7.0 / (478.0 * kPi), 1.0 / (120.0 * kPi)},             // quintic M6
-      {5.0 / 8.0, 7.0 / (4.0 * kPi), 21.0 / (16.0 * kPi)},                 // Wendland C2
-      {3.0 / 4.0, 9.0 / (4.0 * kPi), 495.0 / (256.0 * kPi)},               // Wendland C4
-      {55.0 / 64.0, 78.0 / (28.0 * kPi), 1365.0 / (512.0 * kPi)}};         // Wendland C6
+      {2.0 / 3.0, 10.0 / (7.0 * kPi), 1.0 / kPi},                   // cubic M4
+      {1.0 / 24.0, 96.0 / (1199.0 * kPi), 1.0 / (20.0 * kPi)},      // quartic M5
+      {1.0 / 120.0, 7.0 / (478.0 * kPi), 1.0 / (120.0 * kPi)},      // quintic M6
+      {5.0 / 8.0, 7.0 / (4.0 * kPi), 21.0 / (16.0 * kPi)},          // Wendland C2
+      {3.0 / 4.0, 9.0 / (4.0 * kPi), 495.0 / (256.0 * kPi)},        // Wendland C4
+      {55.0 / 64.0, 78.0 / (28.0 * kPi), 1365.0 / (512.0 * kPi)}};  // Wendland C6
   const auto& names = Kernel::names();
   const auto it = std::find(names.begin(), names.end(), name);
   if (it == names.end()) throw std::logic_error("no published sigma for " + name);
@@ -223,9 +231,8 @@ TEST_P(KernelNormalisation, UnitIntegralOfDimensionalW) {
   double sum = 0.0;
   const auto& knots = kernel_.knots();
   for (std::size_t i = 0; i + 1 < knots.size(); ++i)
-    sum += rule.integrate(
-        [&](double r) { return kernel_.W(r, h) * std::pow(r, dim() - 1); }, knots[i] * h,
-        knots[i + 1] * h);
+    sum += rule.integrate([&](double r) { return kernel_.W(r, h) * std::pow(r, dim() - 1); },
+                          knots[i] * h, knots[i + 1] * h);
   EXPECT_NEAR(sphere_surface(dim()) * sum, 1.0, 1e-10);
 }
 
@@ -269,7 +276,8 @@ TEST_P(KernelShape, PositiveOnSupport) {
 
 TEST_P(KernelShape, MonotoneDecreasing) {
   const double w0 = kernel_.w(0.0), w_noise = 1e-12 * w0;
-  const double dw_noise = 1e-11 * max_abs_on_support(kernel_, [&](double q) { return kernel_.dw_dq(q); });
+  const double dw_noise =
+      1e-11 * max_abs_on_support(kernel_, [&](double q) { return kernel_.dw_dq(q); });
   const auto q = dense_samples(kernel_);
   int rises = 0, positive_slopes = 0, not_strict = 0;
   double first_rise = -1.0, first_slope = -1.0;
@@ -362,9 +370,15 @@ void expect_zero_beyond_support(const Kernel& k) {
 
 TEST_P(KernelSupport, ZeroAtAndBeyondSupport) {
   switch (dim()) {
-    case 1: expect_zero_beyond_support<1>(kernel_); break;
-    case 2: expect_zero_beyond_support<2>(kernel_); break;
-    default: expect_zero_beyond_support<3>(kernel_); break;
+    case 1:
+      expect_zero_beyond_support<1>(kernel_);
+      break;
+    case 2:
+      expect_zero_beyond_support<2>(kernel_);
+      break;
+    default:
+      expect_zero_beyond_support<3>(kernel_);
+      break;
   }
 }
 
@@ -417,9 +431,15 @@ void expect_isotropic(const Kernel& k) {
 
 TEST_P(KernelSymmetry, IsotropicUnderRandomRotations) {
   switch (dim()) {
-    case 1: expect_isotropic<1>(kernel_); break;
-    case 2: expect_isotropic<2>(kernel_); break;
-    default: expect_isotropic<3>(kernel_); break;
+    case 1:
+      expect_isotropic<1>(kernel_);
+      break;
+    case 2:
+      expect_isotropic<2>(kernel_);
+      break;
+    default:
+      expect_isotropic<3>(kernel_);
+      break;
   }
 }
 
@@ -434,8 +454,8 @@ void expect_antisymmetric_gradient(const Kernel& k) {
   for (int trial = 0; trial < 2000; ++trial) {
     Vector ra, rb;
     for (int i = 0; i < D; ++i) ra[i] = coordinate(rng), rb[i] = coordinate(rng);
-    const Vector grad_a = k.gradient<D>(ra - rb, h);   // ∇_a W(r_a - r_b)
-    const Vector grad_b = -k.gradient<D>(rb - ra, h);  // -∇_b W(r_a - r_b)
+    const Vector grad_a = k.gradient<D>(ra - rb, h);              // ∇_a W(r_a - r_b)
+    const Vector grad_b = -k.gradient<D>(rb - ra, h);             // -∇_b W(r_a - r_b)
     for (int i = 0; i < D; ++i) EXPECT_EQ(grad_a[i], grad_b[i]);  // bitwise: no round-off at all
     if (grad_a.squaredNorm() > 0.0) {
       ++interacting;
@@ -448,9 +468,15 @@ void expect_antisymmetric_gradient(const Kernel& k) {
 
 TEST_P(KernelSymmetry, GradientAntisymmetricInPair) {
   switch (dim()) {
-    case 1: expect_antisymmetric_gradient<1>(kernel_); break;
-    case 2: expect_antisymmetric_gradient<2>(kernel_); break;
-    default: expect_antisymmetric_gradient<3>(kernel_); break;
+    case 1:
+      expect_antisymmetric_gradient<1>(kernel_);
+      break;
+    case 2:
+      expect_antisymmetric_gradient<2>(kernel_);
+      break;
+    default:
+      expect_antisymmetric_gradient<3>(kernel_);
+      break;
   }
 }
 
@@ -460,15 +486,17 @@ TEST_P(KernelSymmetry, GradientAntisymmetricInPair) {
 TEST_P(KernelDerivatives, ShapeDerivativesMatchFiniteDifferences) {
   const double H = kernel_.support(), step = 1e-5;
   const double dw_scale = max_abs_on_support(kernel_, [&](double q) { return kernel_.dw_dq(q); });
-  const double d2w_scale = max_abs_on_support(kernel_, [&](double q) { return kernel_.d2w_dq2(q); });
+  const double d2w_scale =
+      max_abs_on_support(kernel_, [&](double q) { return kernel_.d2w_dq2(q); });
   for (int i = 1; i < 500; ++i) {
     const double q = 1.05 * H * i / 500.0 + 1e-4;  // beyond H too; C2 kernels, so knots are fine
     const double dw_fd = (kernel_.w(q + step) - kernel_.w(q - step)) / (2.0 * step);
     const double d2w_fd = (kernel_.dw_dq(q + step) - kernel_.dw_dq(q - step)) / (2.0 * step);
     EXPECT_NEAR(kernel_.dw_dq(q), dw_fd, 1e-7 * dw_scale) << "q = " << q;
     // w''' jumps at the knots, so the difference of w' is only O(step) there.
-    const bool near_knot = std::any_of(kernel_.knots().begin(), kernel_.knots().end(),
-                                       [&](double knot) { return std::abs(q - knot) < 2.0 * step; });
+    const bool near_knot =
+        std::any_of(kernel_.knots().begin(), kernel_.knots().end(),
+                    [&](double knot) { return std::abs(q - knot) < 2.0 * step; });
     if (!near_knot) {
       EXPECT_NEAR(kernel_.d2w_dq2(q), d2w_fd, 1e-7 * d2w_scale) << "q = " << q;
     }
@@ -479,8 +507,10 @@ TEST_P(KernelDerivatives, DimensionalDerivativesMatchFiniteDifferences) {
   std::mt19937_64 rng(23);
   for (double h : {0.05, 1.0, 3.7}) {
     std::uniform_real_distribution<double> radius(0.0, 1.05 * kernel_.support() * h);
-    const double dr_scale = max_abs_on_support(kernel_, [&](double q) { return kernel_.dW_dr(q * h, h); });
-    const double dh_scale = max_abs_on_support(kernel_, [&](double q) { return kernel_.dW_dh(q * h, h); });
+    const double dr_scale =
+        max_abs_on_support(kernel_, [&](double q) { return kernel_.dW_dr(q * h, h); });
+    const double dh_scale =
+        max_abs_on_support(kernel_, [&](double q) { return kernel_.dW_dh(q * h, h); });
     const double step = 1e-5 * h;
     for (int trial = 0; trial < 300; ++trial) {
       const double r = radius(rng);
@@ -512,8 +542,10 @@ TEST_P(KernelDerivatives, DensityTermsAndGradientAgreeWithW) {
   for (double h : {0.05, 1.0, 3.7}) {
     std::uniform_real_distribution<double> radius(0.0, 1.05 * kernel_.support() * h);
     const double W_scale = kernel_.W(0.0, h);
-    const double dr_scale = max_abs_on_support(kernel_, [&](double q) { return kernel_.dW_dr(q * h, h); });
-    const double dh_scale = max_abs_on_support(kernel_, [&](double q) { return kernel_.dW_dh(q * h, h); });
+    const double dr_scale =
+        max_abs_on_support(kernel_, [&](double q) { return kernel_.dW_dr(q * h, h); });
+    const double dh_scale =
+        max_abs_on_support(kernel_, [&](double q) { return kernel_.dW_dh(q * h, h); });
     for (int trial = 0; trial < 500; ++trial) {
       const double r = trial == 0 ? 0.0 : radius(rng);
       double W = 0.0, dW_dh = 0.0;
@@ -531,9 +563,15 @@ TEST_P(KernelDerivatives, DensityTermsAndGradientAgreeWithW) {
                   1e-12 * dh_scale);
     }
     switch (dim()) {
-      case 1: expect_gradient_is_dW_dr_along_r<1>(kernel_, h, dr_scale); break;
-      case 2: expect_gradient_is_dW_dr_along_r<2>(kernel_, h, dr_scale); break;
-      default: expect_gradient_is_dW_dr_along_r<3>(kernel_, h, dr_scale); break;
+      case 1:
+        expect_gradient_is_dW_dr_along_r<1>(kernel_, h, dr_scale);
+        break;
+      case 2:
+        expect_gradient_is_dW_dr_along_r<2>(kernel_, h, dr_scale);
+        break;
+      default:
+        expect_gradient_is_dW_dr_along_r<3>(kernel_, h, dr_scale);
+        break;
     }
   }
 }
@@ -617,10 +655,11 @@ TEST_P(KernelDeltaProperty, RawEstimateConvergesSecondOrderAtEta2p5) {
     errors.push_back(e.raw);
     unity = e.unity;
   }
-  for (std::size_t i = 0; i + 1 < errors.size(); ++i) orders.push_back(std::log2(errors[i] / errors[i + 1]));
+  for (std::size_t i = 0; i + 1 < errors.size(); ++i)
+    orders.push_back(std::log2(errors[i] / errors[i + 1]));
   RecordProperty("orders", format_orders(orders));
-  std::cout << "[delta raw, eta=2.5] " << label() << ": errors " << errors[0] << ' '
-            << errors[1] << ' ' << errors[2] << ", orders " << format_orders(orders)
+  std::cout << "[delta raw, eta=2.5] " << label() << ": errors " << errors[0] << ' ' << errors[1]
+            << ' ' << errors[2] << ", orders " << format_orders(orders)
             << ", |sum V W - 1| = " << unity << '\n';
   for (double o : orders) EXPECT_GE(o, 1.5);
   EXPECT_LT(errors.back(), 0.02);
@@ -642,9 +681,9 @@ TEST_P(KernelDeltaProperty, NormalisedEstimateConvergesSecondOrderAtEta1p2) {
   }
   RecordProperty("orders", format_orders(orders));
   RecordProperty("raw_orders_not_asserted", format_orders(raw_orders));
-  std::cout << "[delta normalised, eta=1.2] " << label() << ": orders "
-            << format_orders(orders) << " (raw, not asserted: " << format_orders(raw_orders)
-            << "; |sum V W - 1| = " << unity << ")\n";
+  std::cout << "[delta normalised, eta=1.2] " << label() << ": orders " << format_orders(orders)
+            << " (raw, not asserted: " << format_orders(raw_orders) << "; |sum V W - 1| = " << unity
+            << ")\n";
   for (double o : orders) EXPECT_GE(o, 1.5);
 }
 
@@ -655,16 +694,15 @@ TEST_P(KernelKnownValues, NormalisationMatchesPublishedValue) {
   // 1e-14 for the low-degree splines; the degree-8..11 Wendland expansions
   // lose digits to cancellation in the exact integration (about 1e-13).
   const double expected = published_sigma(GetParam().name, dim());
-  const double tolerance = GetParam().name.starts_with("wendland_c") && GetParam().name != "wendland_c2"
-                               ? 5e-13
-                               : 1e-14;
+  const double tolerance =
+      GetParam().name.starts_with("wendland_c") && GetParam().name != "wendland_c2" ? 5e-13 : 1e-14;
   EXPECT_NEAR(kernel_.normalisation(), expected, tolerance * expected);
 }
 
 TEST_P(KernelKnownValues, NeighbourNumberIsBallVolume) {
   for (double eta : {1.0, 1.2, 1.5}) {
     const double radius = kernel_.support() * eta;
-    const double expected = dim() == 1 ? 2.0 * radius
+    const double expected = dim() == 1   ? 2.0 * radius
                             : dim() == 2 ? kPi * radius * radius
                                          : 4.0 / 3.0 * kPi * radius * radius * radius;
     EXPECT_NEAR(kernel_.neighbour_number(eta), expected, 1e-13 * expected);
@@ -688,8 +726,10 @@ TEST(KernelClosedForms, CubicSpline3DNeighbourNumber) {
 TEST(KernelClosedForms, SplineStandardDeviations1D) {
   // sigma * w for M_n (unit knot spacing) is the n-fold convolution of the unit
   // box, whose variance is 1/12: variance n/12 (1/3 for the cubic M4).
-  EXPECT_NEAR(Kernel::from_name("cubic_spline", 1).standard_deviation(), std::sqrt(1.0 / 3.0), 1e-14);
-  EXPECT_NEAR(Kernel::from_name("quartic_spline", 1).standard_deviation(), std::sqrt(5.0 / 12.0), 1e-14);
+  EXPECT_NEAR(Kernel::from_name("cubic_spline", 1).standard_deviation(), std::sqrt(1.0 / 3.0),
+              1e-14);
+  EXPECT_NEAR(Kernel::from_name("quartic_spline", 1).standard_deviation(), std::sqrt(5.0 / 12.0),
+              1e-14);
   EXPECT_NEAR(Kernel::from_name("quintic_spline", 1).standard_deviation(), std::sqrt(0.5), 1e-14);
 }
 
@@ -699,7 +739,8 @@ TEST(KernelRegistry, SixNamedKernelsInEveryDimension) {
   EXPECT_EQ(Kernel::names(), expected);
   const double supports[6] = {2.0, 2.5, 3.0, 2.0, 2.0, 2.0};
   for (std::size_t i = 0; i < expected.size(); ++i)
-    for (int d = 1; d <= 3; ++d) EXPECT_EQ(Kernel::from_name(expected[i], d).support(), supports[i]);
+    for (int d = 1; d <= 3; ++d)
+      EXPECT_EQ(Kernel::from_name(expected[i], d).support(), supports[i]);
 }
 
 TEST(KernelRegistry, UnknownNameThrowsListingKnownKernels) {
@@ -709,7 +750,8 @@ TEST(KernelRegistry, UnknownNameThrowsListingKnownKernels) {
   } catch (const std::invalid_argument& error) {
     const std::string message = error.what();
     EXPECT_NE(message.find("gaussian"), std::string::npos);
-    for (const auto& name : Kernel::names()) EXPECT_NE(message.find(name), std::string::npos) << message;
+    for (const auto& name : Kernel::names())
+      EXPECT_NE(message.find(name), std::string::npos) << message;
   }
 }
 
@@ -756,7 +798,8 @@ TEST_P(KernelNearSupportRoundoff, StrictlyPositiveAndMonotoneUpToSupport) {
 template <int D>
 double lattice_density_bias(const Kernel& kernel, double eta, double stretch) {
   const sph::Lattice lattice = sph::Lattice::bcc;
-  const int cells = 2 * static_cast<int>(std::ceil(kernel.support() * eta * 2.0 / std::min(1.0, stretch))) + 3;
+  const int cells =
+      2 * static_cast<int>(std::ceil(kernel.support() * eta * 2.0 / std::min(1.0, stretch))) + 3;
   Eigen::Matrix<double, D, 1> lower = Eigen::Matrix<double, D, 1>::Constant(-0.5 * cells);
   Eigen::Matrix<double, D, 1> upper = -lower;
   lower[0] *= stretch;
@@ -779,7 +822,7 @@ TEST_P(KernelDefaultEta, LatticeDensityWithinItsStatedBias) {
   const double bound = dim() == 1 ? 1e-3 : 3e-3;
   double worst = 0.0;
   for (double stretch : {0.5, 0.7, 1.0, 1.4, 2.0, 2.4}) {
-    const double bias = dim() == 1 ? lattice_density_bias<1>(kernel_, eta, stretch)
+    const double bias = dim() == 1   ? lattice_density_bias<1>(kernel_, eta, stretch)
                         : dim() == 2 ? lattice_density_bias<2>(kernel_, eta, stretch)
                                      : lattice_density_bias<3>(kernel_, eta, stretch);
     worst = std::max(worst, std::abs(bias));
@@ -791,7 +834,8 @@ TEST_P(KernelDefaultEta, LatticeDensityWithinItsStatedBias) {
 
 TEST(KernelOldDefaultEta, TheCubicSplineAtEta12IsBiasedBeyondTheBound) {
   // The case that motivated the table: the old default, 1.2 everywhere.
-  const Kernel cubic1 = Kernel::from_name("cubic_spline", 1), cubic3 = Kernel::from_name("cubic_spline", 3);
+  const Kernel cubic1 = Kernel::from_name("cubic_spline", 1),
+               cubic3 = Kernel::from_name("cubic_spline", 3);
   EXPECT_GT(std::abs(lattice_density_bias<1>(cubic1, 1.2, 1.0)), 1e-3);
   EXPECT_GT(std::abs(lattice_density_bias<3>(cubic3, 1.2, 1.0)), 3e-3);
 }

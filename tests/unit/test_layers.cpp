@@ -37,10 +37,11 @@ void collect(const std::string& header, std::set<std::string>& seen) {
 }
 
 TEST(Layers, PhysicsHeadersIncludeNoSceneConfigOrToml) {
-  std::vector<std::string> physics{"sph/types.hpp",  "sph/domain.hpp",  "sph/particles.hpp",
-                                   "sph/kernel.hpp", "sph/neighbours.hpp", "sph/density.hpp",
-                                   "sph/eos.hpp",    "sph/hydro.hpp",   "sph/effects.hpp",
-                                   "sph/timestep.hpp", "sph/right_hand_side.hpp"};
+  std::vector<std::string> physics{
+      "sph/types.hpp",    "sph/domain.hpp",         "sph/particles.hpp",
+      "sph/kernel.hpp",   "sph/neighbours.hpp",     "sph/density.hpp",
+      "sph/eos.hpp",      "sph/hydro.hpp",          "sph/effects.hpp",
+      "sph/timestep.hpp", "sph/right_hand_side.hpp"};
   for (const auto& entry : fs::directory_iterator(kInclude / "sph" / "effects"))
     physics.push_back("sph/effects/" + entry.path().filename().string());
   for (const auto& header : physics) {

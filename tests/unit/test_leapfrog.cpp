@@ -20,7 +20,8 @@ Scene sound_wave(const std::string& eos, double amplitude = 1e-2) {
 generator = "sound_wave"
 dimension = 1
 resolution = 64
-amplitude = )" + std::to_string(amplitude) + R"(
+amplitude = )" + std::to_string(amplitude) +
+                             R"(
 [eos]
 name = ")" + eos + R"("
 gamma = 1.4
@@ -30,9 +31,7 @@ gamma = 1.4
 
 template <int D>
 RightHandSide<D> make_rhs(const Scene& s, const Domain<D>& domain, double h_tolerance = 1e-12) {
-  return RightHandSide<D>(domain, s.kernel,
-                          DensitySettings{s.eta, h_tolerance, 100},
-                          s.eos,
+  return RightHandSide<D>(domain, s.kernel, DensitySettings{s.eta, h_tolerance, 100}, s.eos,
                           s.effects);
 }
 

@@ -18,17 +18,17 @@
 
 #include <Eigen/Core>
 #include <algorithm>
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <random>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "../support/reference_neighbours.hpp"
 #include "sph/domain.hpp"
 #include "sph/neighbours.hpp"
-#include "../support/reference_neighbours.hpp"
 #include "sph/particles.hpp"
 #include "sph/problems.hpp"
 
@@ -89,7 +89,8 @@ IndexSets gather_sets(const CellList<D>& cells, const VecArray<D>& x, const Scal
 
 bool each_list_sorted(const NeighbourList& list) {
   for (std::size_t i = 0; i + 1 < list.offset.size(); ++i)
-    if (!std::is_sorted(list.index.begin() + list.offset[i], list.index.begin() + list.offset[i + 1]))
+    if (!std::is_sorted(list.index.begin() + list.offset[i],
+                        list.index.begin() + list.offset[i + 1]))
       return false;
   return true;
 }
@@ -101,8 +102,8 @@ bool each_list_sorted(const NeighbourList& list) {
 // Once per cell size in `min_cell_sizes`; 0 stands for the 3^D requirement,
 // H max h; a smaller size exercises the radius search over more cells.
 template <int D>
-void expect_matches_brute_force(const VecArray<D>& x, const ScalarArray& h,
-                                const Domain<D>& domain, std::vector<double> min_cell_sizes) {
+void expect_matches_brute_force(const VecArray<D>& x, const ScalarArray& h, const Domain<D>& domain,
+                                std::vector<double> min_cell_sizes) {
   const Eigen::Index n = x.cols();
   const double max_h = n ? h.maxCoeff() : 0.0;
   const NeighbourList brute_gather = sph::brute_force_neighbours(x, h, kSupport, domain, false);
@@ -142,8 +143,8 @@ void expect_matches_brute_force(const VecArray<D>& x, const ScalarArray& h,
 }
 
 template <int D>
-void expect_matches_brute_force(const VecArray<D>& x, const ScalarArray& h,
-                                const Domain<D>& domain, double min_cell_size = 0.0) {
+void expect_matches_brute_force(const VecArray<D>& x, const ScalarArray& h, const Domain<D>& domain,
+                                double min_cell_size = 0.0) {
   expect_matches_brute_force<D>(x, h, domain, std::vector<double>{min_cell_size});
 }
 
@@ -152,8 +153,8 @@ void expect_matches_brute_force(const VecArray<D>& x, const ScalarArray& h,
 
 struct SearchCase {
   int dimension;
-  bool lattice;       // else uniform random
-  bool varying_h;     // else uniform h
+  bool lattice;            // else uniform random
+  bool varying_h;          // else uniform h
   std::string boundaries;  // one letter per axis: P periodic, O open
 };
 
@@ -208,9 +209,15 @@ class NeighbourBruteForce : public testing::TestWithParam<SearchCase> {};
 TEST_P(NeighbourBruteForce, GatherAndSymmetricSetsMatch) {
   const SearchCase& c = GetParam();
   switch (c.dimension) {
-    case 1: run_case<1>(c); break;
-    case 2: run_case<2>(c); break;
-    case 3: run_case<3>(c); break;
+    case 1:
+      run_case<1>(c);
+      break;
+    case 2:
+      run_case<2>(c);
+      break;
+    case 3:
+      run_case<3>(c);
+      break;
   }
 }
 

@@ -76,8 +76,8 @@ TEST(Registry, AnUnknownNameListsTheKnownOnes) {
 TEST(Registry, EveryEffectAndIntegratorResolvesFromAScene) {
   const std::string tube = "[problem]\ngenerator = \"shock_tube\"\nresolution = 64\n";
   for (const auto& e : effect_entries()) {
-    const Scene s = load_scene_text(tube + "[effects]\nenabled = [\"" + e.name + "\"]\n", "one",
-                                    "<test>");
+    const Scene s =
+        load_scene_text(tube + "[effects]\nenabled = [\"" + e.name + "\"]\n", "one", "<test>");
     EXPECT_EQ(s.effects.enabled, std::vector<std::string>{e.name});
     const int present = static_cast<int>(s.effects.viscosity.has_value()) +
                         static_cast<int>(s.effects.conductivity.has_value()) +

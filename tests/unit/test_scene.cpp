@@ -4,12 +4,11 @@
 // the one file read is problems/sod.toml.
 #include <gtest/gtest.h>
 
-#include "../support/messages.hpp"
-
 #include <algorithm>
 #include <string>
 #include <vector>
 
+#include "../support/messages.hpp"
 #include "sph/problems.hpp"
 #include "sph/registry.hpp"
 #include "sph/scene.hpp"
@@ -21,8 +20,6 @@ using sph::testing_support::contains;
 
 using sph::ConfigError;
 using sph::Scene;
-
-
 
 Scene load(const std::string& text, const std::vector<std::string>& overrides = {}) {
   return sph::load_scene_text(text, "test", "test.toml", overrides);

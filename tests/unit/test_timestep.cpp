@@ -15,7 +15,7 @@ using namespace sph;
 Particles<2> three_particles() {
   Particles<2> p(3);
   p.smoothing_length << 0.1, 0.2, 0.4;
-  p.signal_velocity << 2.0, 1.0, 0.0;  // the last has no signal speed
+  p.signal_velocity << 2.0, 1.0, 0.0;        // the last has no signal speed
   p.acceleration.col(0) = Vec<2>(3.0, 4.0);  // |a| = 5
   p.acceleration.col(1) = Vec<2>(0.0, 0.0);  // no force criterion
   p.acceleration.col(2) = Vec<2>(0.0, 0.1);

@@ -3,7 +3,7 @@
 set -euo pipefail
 
 SPH_ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
-SPH_PACKAGES=(cmake g++ make libeigen3-dev libhdf5-dev libsundials-dev libtomlplusplus-dev
+SPH_PACKAGES=(cmake g++ make clang-format libeigen3-dev libhdf5-dev libsundials-dev libtomlplusplus-dev
               libgtest-dev libbenchmark-dev libcli11-dev
               python3 python3-h5py python3-numpy python3-matplotlib python3-yt)
 # Readers whose tests skip, saying why, when they are missing; installed by
@@ -60,4 +60,19 @@ sph_python() {
   echo "No Python interpreter can import h5py, numpy and matplotlib;" \
        "install python3-h5py python3-numpy python3-matplotlib" >&2
   return 1
+}
+
+# One format for every C++ file (.clang-format at the root, Debian's
+# clang-format): prints the files that differ and fails when any does.
+sph_check_format() {
+  local files
+  mapfile -t files < <(cd "$SPH_ROOT" && git ls-files '*.cpp' '*.hpp' '*.h' 2>/dev/null ||
+                       find include src tests bench -name '*.cpp' -o -name '*.hpp')
+  if ! (cd "$SPH_ROOT" && clang-format --dry-run --Werror "${files[@]}" 2>/tmp/sph-format.$$); then
+    grep -E '^[^ ]+:[0-9]+:[0-9]+: error' /tmp/sph-format.$$ | cut -d: -f1 | sort -u | sed 's/^/  not formatted: /' >&2
+    rm -f /tmp/sph-format.$$
+    echo "C++ files differ from .clang-format; fix with: clang-format -i <files>" >&2
+    return 1
+  fi
+  rm -f /tmp/sph-format.$$
 }

@@ -40,7 +40,7 @@ struct GradientRequest {
 template <int D>
 struct Pair {
   std::int32_t j;
-  const Vec<D>& dx;    // x_i - x_j (minimum image)
+  const Vec<D>& dx;  // x_i - x_j (minimum image)
   double r;
   double Fi, Fj;
   double mj;
@@ -48,8 +48,8 @@ struct Pair {
   double ci, cj;
   double ui, uj;
   double Pi, Pj;
-  double vdotr;        // v_ij · dx
-  double approach;     // max(-v_ij · r̂, 0)
+  double vdotr;     // v_ij · dx
+  double approach;  // max(-v_ij · r̂, 0)
 };
 
 // The pair term of an effect that has none: compiles away.
