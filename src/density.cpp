@@ -126,10 +126,12 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
 template <int D>
 DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                                   const DensitySettings& settings, CellList<D>& cells,
-                                  NeighbourList* gathered) {
+                                  NeighbourList* gathered, const ActiveSet* active_set) {
   DensityStatistics stats;
-  const Eigen::Index n = p.size();
-  if (n == 0) return stats;
+  const Eigen::Index n_all = p.size();
+  if (n_all == 0) return stats;
+  const ActiveSet active = active_set ? *active_set : ActiveSet::all(n_all);
+  const Eigen::Index n = active.size();  // rows: active.index(k) is the particle
   const double support = kernel.support();
   const Vec<D> box = domain.size();
   // No smoothing length may exceed the box: beyond that a particle is
@@ -138,10 +140,12 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
   for (int k = 0; k < D; ++k)
     h_limit = std::min(h_limit, (domain.periodic(k) ? 0.5 : 4.0) * box[k] / support);
 
-  for (Eigen::Index i = 0; i < n; ++i) {
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Index i = active.index(k);
     if (!(p.smoothing_length[i] > 0.0) || !std::isfinite(p.smoothing_length[i])) {
       // Start from the mean spacing when no guess is given.
-      p.smoothing_length[i] = settings.eta * std::pow(box.prod() / static_cast<double>(n), 1.0 / D);
+      p.smoothing_length[i] =
+          settings.eta * std::pow(box.prod() / static_cast<double>(n_all), 1.0 / D);
     }
     p.smoothing_length[i] = std::min(p.smoothing_length[i], 0.999 * h_limit);
   }
@@ -166,8 +170,9 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
     std::vector<std::int32_t>& own = thread_lists[omp_get_thread_num()];
     own.clear();
 #pragma omp for schedule(dynamic, 64)
-    for (Eigen::Index i = 0; i < n; ++i) {
-      results[i] = solve_particle(cells, p, domain, kernel, settings, i, h_limit, candidates);
+    for (Eigen::Index i = 0; i < n; ++i) {  // row i: particle active.index(i)
+      results[i] =
+          solve_particle(cells, p, domain, kernel, settings, active.index(i), h_limit, candidates);
       if (gathered) {
         list_thread[i] = omp_get_thread_num();
         list_start[i] = static_cast<std::int64_t>(own.size());
@@ -191,8 +196,9 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
                 gathered->index.begin() + gathered->offset[i]);
     }
   }
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const ParticleResult& r = results[i];
+  for (Eigen::Index k = 0; k < n; ++k) {
+    const Eigen::Index i = active.index(k);
+    const ParticleResult& r = results[k];
     stats.iterations += r.iterations;
     stats.kernel_evaluations += r.evaluations;
     if (r.outcome == Outcome::converged) {
@@ -228,10 +234,13 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
 }
 
 template DensityStatistics compute_density<1>(Particles<1>&, const Domain<1>&, const Kernel&,
-                                              const DensitySettings&, CellList<1>&, NeighbourList*);
+                                              const DensitySettings&, CellList<1>&, NeighbourList*,
+                                              const ActiveSet*);
 template DensityStatistics compute_density<2>(Particles<2>&, const Domain<2>&, const Kernel&,
-                                              const DensitySettings&, CellList<2>&, NeighbourList*);
+                                              const DensitySettings&, CellList<2>&, NeighbourList*,
+                                              const ActiveSet*);
 template DensityStatistics compute_density<3>(Particles<3>&, const Domain<3>&, const Kernel&,
-                                              const DensitySettings&, CellList<3>&, NeighbourList*);
+                                              const DensitySettings&, CellList<3>&, NeighbourList*,
+                                              const ActiveSet*);
 
 }  // namespace sph

@@ -16,8 +16,10 @@ namespace {
 // off) compiled in.
 template <int D, class... Terms>
 void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
-                const NeighbourList& list, double signal_beta, const Terms&... terms) {
+                const NeighbourList& list, double signal_beta, const ActiveSet& active,
+                const Terms&... terms) {
   const Eigen::Index n = p.size();
+  const Eigen::Index rows = active.size();
   const double approach_factor = std::max(2.0, 0.5 * signal_beta);
   // Per-particle factors computed once, not once per pair: 1/h and
   // P/(Ω ρ²) (the pair loop then has a single division, 1/r).
@@ -29,7 +31,8 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   const ScalarArray A =
       p.pressure.cwiseQuotient(p.omega.cwiseProduct(p.density).cwiseProduct(p.density));
 #pragma omp parallel for schedule(dynamic, 64)
-  for (Eigen::Index i = 0; i < n; ++i) {
+  for (Eigen::Index k = 0; k < rows; ++k) {
+    const Eigen::Index i = active.index(k);  // row k of the list
     const Vec<D> xi = p.position.col(i);
     const Vec<D> vi = p.velocity.col(i);
     const double hi_inv = h_inv[i];
@@ -44,7 +47,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
     Vec<D> acc = Vec<D>::Zero();
     double du = 0.0;
     double vsig_max = ci;
-    for (std::int64_t s = list.offset[i]; s < list.offset[i + 1]; ++s) {
+    for (std::int64_t s = list.offset[k]; s < list.offset[k + 1]; ++s) {
       const std::int32_t j = list.index[s];
       const Vec<D> dx = domain.separation(xi, p.position.col(j));
       const double r = dx.norm();
@@ -82,15 +85,16 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
 
 template <int D>
 void compute_forces(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
-                    const NeighbourList& list, double signal_beta,
-                    const PairTermSet<D>& pair_terms) {
+                    const NeighbourList& list, double signal_beta, const PairTermSet<D>& pair_terms,
+                    const ActiveSet* active) {
+  const ActiveSet rows = active ? *active : ActiveSet::all(p.size());
   // One instantiation per combination of the effects' pair terms, chosen
   // here once per pass.
   std::apply(
       [&](const auto&... variants) {
         std::visit(
             [&](const auto&... terms) {
-              force_loop<D>(p, domain, kernel, list, signal_beta, terms...);
+              force_loop<D>(p, domain, kernel, list, signal_beta, rows, terms...);
             },
             variants...);
       },
@@ -99,15 +103,18 @@ void compute_forces(Particles<D>& p, const Domain<D>& domain, const Kernel& kern
 
 template <int D>
 void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
-                                const NeighbourList& list, const GradientRequest& request) {
+                                const NeighbourList& list, const GradientRequest& request,
+                                const ActiveSet* active) {
   const Eigen::Index n = p.size();
+  const ActiveSet rows = active ? *active : ActiveSet::all(n);
   p.velocity_divergence.resize(n);
   p.velocity_curl.resize(n);
   ScalarArray shear_squared;
   if (request.cullen_dehnen_limiter) shear_squared.resize(n);
   if (request.energy_laplacian) p.energy_laplacian.resize(n);
 #pragma omp parallel for schedule(dynamic, 64)
-  for (Eigen::Index i = 0; i < n; ++i) {
+  for (Eigen::Index k = 0; k < rows.size(); ++k) {
+    const Eigen::Index i = rows.index(k);  // row k of the list
     const Vec<D> xi = p.position.col(i);
     const Vec<D> vi = p.velocity.col(i);
     const double hi_inv = 1.0 / p.smoothing_length[i];
@@ -115,7 +122,7 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
     double div = 0.0, laplacian = 0.0;
     Eigen::Vector3d curl = Eigen::Vector3d::Zero();
     Eigen::Matrix<double, D, D> gradient = Eigen::Matrix<double, D, D>::Zero();  // Σ m F v_ij dxᵀ
-    for (std::int64_t s = list.offset[i]; s < list.offset[i + 1]; ++s) {
+    for (std::int64_t s = list.offset[k]; s < list.offset[k + 1]; ++s) {
       const std::int32_t j = list.index[s];
       const Vec<D> dx = domain.separation(xi, p.position.col(j));
       const double F = kernel.gradient_factor(dx.norm(), hi_inv);
@@ -151,14 +158,15 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
   // neighbours converge (a shock), so shear flows alone do not raise α.
   p.viscosity_limiter.resize(n);
 #pragma omp parallel for schedule(dynamic, 64)
-  for (Eigen::Index i = 0; i < n; ++i) {
+  for (Eigen::Index k = 0; k < rows.size(); ++k) {
+    const Eigen::Index i = rows.index(k);
     const Vec<D> xi = p.position.col(i);
     const double hi_inv = 1.0 / p.smoothing_length[i];
     auto sign = [&](Eigen::Index k) { return p.velocity_divergence[k] < 0.0 ? -1.0 : 1.0; };
     double W, dW;
     kernel.density_terms(0.0, hi_inv, W, dW);
     double R = sign(i) * p.mass[i] * W;
-    for (std::int64_t s = list.offset[i]; s < list.offset[i + 1]; ++s) {
+    for (std::int64_t s = list.offset[k]; s < list.offset[k + 1]; ++s) {
       const std::int32_t j = list.index[s];
       kernel.density_terms(domain.separation(xi, p.position.col(j)).norm(), hi_inv, W, dW);
       R += sign(j) * p.mass[j] * W;
@@ -173,9 +181,11 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
 
 #define SPH_INSTANTIATE(D)                                                                    \
   template void compute_forces<D>(Particles<D>&, const Domain<D>&, const Kernel&,             \
-                                  const NeighbourList&, double, const PairTermSet<D>&);       \
+                                  const NeighbourList&, double, const PairTermSet<D>&,        \
+                                  const ActiveSet*);                                          \
   template void compute_velocity_gradients<D>(Particles<D>&, const Domain<D>&, const Kernel&, \
-                                              const NeighbourList&, const GradientRequest&);
+                                              const NeighbourList&, const GradientRequest&,   \
+                                              const ActiveSet*);
 SPH_INSTANTIATE(1)
 SPH_INSTANTIATE(2)
 SPH_INSTANTIATE(3)

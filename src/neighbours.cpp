@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <limits>
 
 namespace sph {
@@ -104,7 +105,107 @@ void symmetric_from_gathered(const NeighbourList& g, NeighbourList& list) {
   }
 }
 
-#define SPH_INSTANTIATE(D) template class CellList<D>;
+template <int D>
+void active_symmetric_neighbours(const VecArray<D>& positions, const ScalarArray& h, double support,
+                                 const Domain<D>& domain, const std::vector<std::int32_t>& active,
+                                 const NeighbourList* gathered, NeighbourList& list) {
+  const Eigen::Index rows = static_cast<Eigen::Index>(active.size());
+  const Eigen::Index n = positions.cols();
+  list.offset.assign(rows + 1, 0);
+  list.index.clear();
+  if (rows == 0 || n == 0) return;
+  const double h_min = h.minCoeff(), h_max = h.maxCoeff();
+  double half_box = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < D; ++k)
+    if (domain.periodic(k))
+      half_box = std::min(half_box, 0.5 * (domain.upper[k] - domain.lower[k]));
+  if (support * h_max > half_box)
+    throw std::invalid_argument(
+        "a kernel support H h exceeds half the periodic box: minimum-image neighbours are not "
+        "unique");
+  // Particles in classes of h, [h_min 2^(c/4), h_min 2^((c+1)/4)), each with its own
+  // cells: a particle j reaches i when r < H max(h_i, h_j), so class c is
+  // searched out to H max(h_i, its largest h). One search out to the
+  // largest h of all would visit a hundred times the neighbours where a hot,
+  // thin bubble has h five times the shell's (a 3D blast). With the gather
+  // rows in hand (r < H h_i, from the density pass) only the classes of
+  // larger h are searched, for the j that reach i with their own h.
+  struct Class {
+    std::vector<std::int32_t> index;
+    VecArray<D> x;
+    double h_max = 0.0;
+    CellList<D> cells;
+  };
+  // Classes a quarter octave wide: a class's own search then reaches at
+  // most 2^(1/4) beyond a particle's gather radius (1.7x its volume).
+  constexpr int kPerOctave = 4, kClasses = 12 * kPerOctave;
+  std::vector<Class> classes(kClasses);
+  auto class_of = [&](double hj) {
+    return std::clamp(static_cast<int>(std::floor(kPerOctave * std::log2(hj / h_min))), 0,
+                      kClasses - 1);
+  };
+  for (Eigen::Index j = 0; j < n; ++j) {
+    Class& c = classes[class_of(h[j])];
+    c.index.push_back(static_cast<std::int32_t>(j));
+    c.h_max = std::max(c.h_max, h[j]);
+  }
+  for (Class& c : classes) {
+    if (c.index.empty()) continue;
+    c.x.resize(D, static_cast<Eigen::Index>(c.index.size()));
+    for (std::size_t m = 0; m < c.index.size(); ++m) c.x.col(m) = positions.col(c.index[m]);
+    c.cells.build(c.x, domain, support * c.h_max);
+  }
+  // Each thread keeps the rows it built; they are assembled in row order
+  // afterwards, so the list does not depend on the thread count.
+  std::vector<std::vector<std::int32_t>> thread_rows(omp_get_max_threads());
+  std::vector<std::int64_t> row_start(rows);
+  std::vector<int> row_thread(rows);
+  std::vector<std::int32_t> row_count(rows);
+#pragma omp parallel
+  {
+    std::vector<std::int32_t>& own = thread_rows[omp_get_thread_num()];
+    own.clear();
+#pragma omp for schedule(dynamic, 64)
+    for (Eigen::Index k = 0; k < rows; ++k) {
+      const Eigen::Index i = active[k];
+      const Vec<D> xi = positions.col(i);
+      const double hi = h[i];
+      const double gather2 = support * support * hi * hi;
+      row_thread[k] = omp_get_thread_num();
+      row_start[k] = static_cast<std::int64_t>(own.size());
+      if (gathered)
+        own.insert(own.end(), gathered->index.begin() + gathered->offset[k],
+                   gathered->index.begin() + gathered->offset[k + 1]);
+      for (const Class& c : classes) {
+        if (c.index.empty() || (gathered && c.h_max <= hi)) continue;
+        c.cells.for_each_candidate(xi, support * std::max(hi, c.h_max), [&](std::int32_t m) {
+          const std::int32_t j = c.index[m];
+          if (j == i) return;
+          const double r2 = domain.separation(xi, positions.col(j)).squaredNorm();
+          const double reach = support * std::max(hi, h[j]);
+          // With the gather rows, only the j beyond them that reach i.
+          if (r2 < reach * reach && !(gathered && r2 < gather2)) own.push_back(j);
+        });
+      }
+      std::sort(own.begin() + row_start[k], own.end());
+      row_count[k] = static_cast<std::int32_t>(own.size() - row_start[k]);
+    }
+  }
+  for (Eigen::Index k = 0; k < rows; ++k) list.offset[k + 1] = list.offset[k] + row_count[k];
+  list.index.resize(list.offset[rows]);
+#pragma omp parallel for schedule(static)
+  for (Eigen::Index k = 0; k < rows; ++k) {
+    const auto& own = thread_rows[row_thread[k]];
+    std::copy(own.begin() + row_start[k], own.begin() + row_start[k] + row_count[k],
+              list.index.begin() + list.offset[k]);
+  }
+}
+
+#define SPH_INSTANTIATE(D)                                                                         \
+  template class CellList<D>;                                                                      \
+  template void active_symmetric_neighbours<D>(const VecArray<D>&, const ScalarArray&, double,     \
+                                               const Domain<D>&, const std::vector<std::int32_t>&, \
+                                               const NeighbourList*, NeighbourList&);
 SPH_INSTANTIATE(1)
 SPH_INSTANTIATE(2)
 SPH_INSTANTIATE(3)

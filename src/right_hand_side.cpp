@@ -30,14 +30,55 @@ void RightHandSide<D>::evaluate(Particles<D>& p) {
   effects_.for_each([&](const auto& effect) { effect.allocate(p); });
   if (gradients_.any()) compute_velocity_gradients(p, domain_, kernel_, neighbours_, gradients_);
   compute_forces(p, domain_, kernel_, neighbours_, signal_beta_, effects_.pair_terms(p));
-  effects_.for_each([&](const auto& effect) { effect.apply(p); });
+  const ActiveSet all = ActiveSet::all(p.size());
+  effects_.for_each([&](const auto& effect) { effect.apply(p, all); });
   ++evaluations_;
+  particle_updates_ += p.size();
   pair_interactions_ += neighbours_.total();
 }
 
 template <int D>
+void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::int32_t>& list) {
+  const ActiveSet active = ActiveSet::of(list, p.size());
+  for (Eigen::Index i = 0; i < p.size(); ++i) domain_.wrap(p.position.col(i));
+  density_stats_ =
+      compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_, &active);
+  density_iterations_ += density_stats_.iterations;
+  density_kernel_evaluations_ += density_stats_.kernel_evaluations;
+  // Every particle: the inactive ones keep rho, h and Omega of their last
+  // evaluation but carry a predicted u, so their pressure follows it.
+  eos_.apply(p);
+  active_symmetric_neighbours(p.position, p.smoothing_length, kernel_.support(), domain_, list,
+                              &gathered_, neighbours_);
+  effects_.for_each([&](const auto& effect) { effect.allocate(p); });
+  if (gradients_.any())
+    compute_velocity_gradients(p, domain_, kernel_, neighbours_, gradients_, &active);
+  compute_forces(p, domain_, kernel_, neighbours_, signal_beta_, effects_.pair_terms(p), &active);
+  effects_.for_each([&](const auto& effect) { effect.apply(p, active); });
+  ++evaluations_;
+  particle_updates_ += active.size();
+  pair_interactions_ += neighbours_.total();
+}
+
+template <int D>
+void RightHandSide<D>::find_active_neighbours(const Particles<D>& p,
+                                              const std::vector<std::int32_t>& list) {
+  active_symmetric_neighbours(p.position, p.smoothing_length, kernel_.support(), domain_, list,
+                              nullptr, neighbours_);
+}
+
+template <int D>
 void RightHandSide<D>::advance_effects(Particles<D>& p, double dt) {
-  effects_.for_each([&](const auto& effect) { effect.advance(p, dt); });
+  const ActiveSet all = ActiveSet::all(p.size());
+  effects_.for_each([&](const auto& effect) { effect.advance(p, all, StepLengths{dt}); });
+}
+
+template <int D>
+void RightHandSide<D>::advance_effects(Particles<D>& p, const std::vector<std::int32_t>& list,
+                                       const ScalarArray& dt) {
+  const ActiveSet active = ActiveSet::of(list, p.size());
+  const StepLengths steps{0.0, &dt};
+  effects_.for_each([&](const auto& effect) { effect.advance(p, active, steps); });
 }
 
 template <int D>

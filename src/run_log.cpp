@@ -90,10 +90,12 @@ void RunLog::banner(const std::string& text) {
 }
 
 std::string RunLog::position(std::int64_t step, double time, double elapsed) const {
-  char text[160];
-  std::snprintf(text, sizeof text, "step %lld  t %.5g / %.5g (%.0f%%)  elapsed %s  ETA %s",
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "step %lld  t %.5g / %.5g (%.0f%%)  updates %.4g  elapsed %s  ETA %s",
                 static_cast<long long>(step), time, t_end_, 100.0 * time / t_end_,
-                format_duration(elapsed).c_str(), format_duration(eta_.remaining(t_end_)).c_str());
+                static_cast<double>(particle_updates_), format_duration(elapsed).c_str(),
+                format_duration(eta_.remaining(t_end_)).c_str());
   return text;
 }
 

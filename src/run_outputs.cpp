@@ -57,7 +57,7 @@ std::vector<fs::path> snapshots_in(const fs::path& folder) {
 
 const char* const kStatisticsHeader =
     "time,step,dt,mass,momentum_x,momentum_y,momentum_z,kinetic_energy,thermal_energy,"
-    "total_energy,wall_seconds";
+    "total_energy,particle_updates,wall_seconds";
 
 // Cuts statistics.csv back to the rows up to and including `step`, the step
 // of the snapshot a run continues from, so that the continued run neither
@@ -74,7 +74,7 @@ bool cut_statistics(const fs::path& path, std::int64_t step) {
     while (std::getline(in, line) && !in.eof()) {  // eof: no newline, half-written
       const auto first = line.find(','), second = line.find(',', first + 1);
       if (first == std::string::npos || second == std::string::npos ||
-          std::count(line.begin(), line.end(), ',') != 10)
+          std::count(line.begin(), line.end(), ',') != 11)
         break;
       const std::string field = line.substr(first + 1, second - first - 1);
       std::int64_t row_step = -1;
@@ -163,10 +163,10 @@ RunOutputs<D>::RunOutputs(const Scene& scene, const fs::path& out_dir, bool over
 
 template <int D>
 void RunOutputs<D>::statistics(double time, std::int64_t step, double dt, const Totals& t,
-                               double wall_seconds) {
+                               std::int64_t particle_updates, double wall_seconds) {
   statistics_ << time << ',' << step << ',' << dt << ',' << t.mass << ',' << t.momentum[0] << ','
               << t.momentum[1] << ',' << t.momentum[2] << ',' << t.kinetic << ',' << t.thermal
-              << ',' << t.total_energy() << ',' << wall_seconds << '\n';
+              << ',' << t.total_energy() << ',' << particle_updates << ',' << wall_seconds << '\n';
   statistics_.flush();  // a batch job's statistics can be read while it runs
 }
 

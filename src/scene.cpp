@@ -131,6 +131,12 @@ Schema scene_schema(const toml::table& document, const std::string& source) {
   refuse_moved_keys(document, source);
   const std::string integrator =
       document.at_path("integrator.name").value_or(std::string{"leapfrog"});
+  if (integrator != "leapfrog" &&
+      document.at_path("integrator.leapfrog.time_steps").value_or(std::string{}) == "individual")
+    throw ConfigError(line_of(document.at_path("integrator.leapfrog.time_steps").node(), source) +
+                      ": individual time steps (integrator.leapfrog.time_steps = \"individual\") "
+                      "need integrator.name = \"leapfrog\"; " +
+                      integrator + " takes one global step for every particle");
   for (const auto& entry : integrator_entries())
     if (entry.name == integrator) add(entry.keys());
   refuse_unchosen_tables(

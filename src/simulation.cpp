@@ -189,8 +189,13 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     log.snapshot(path.filename().string(), step, time, elapsed());
     result.snapshots.push_back(path);
   };
+  // Each row counts the particle updates since the row before (rows are
+  // written at every snapshot, so a restart starts from a row).
+  std::int64_t updates_at_last_row = 0;
   auto statistics = [&](double dt) {
-    outputs.statistics(time, step, dt, compute_totals(p, rhs.effects()), elapsed());
+    outputs.statistics(time, step, dt, compute_totals(p, rhs.effects()),
+                       rhs.particle_updates() - updates_at_last_row, elapsed());
+    updates_at_last_row = rhs.particle_updates();
   };
 
   Totals totals_start;
@@ -221,6 +226,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
         if (step >= scene.max_steps && time < scene.t_end)
           throw StateError("time.max_steps = " + std::to_string(scene.max_steps) +
                            " reached at time " + std::to_string(time) + " before time.end");
+        log.particle_updates(rhs.particle_updates());
         log.step(step, time, dt, result.particles, elapsed());
       }
       snapshot(static_cast<int>(next_output) + 1);
@@ -239,8 +245,9 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   result.steps = step;
   result.end_time = time;
   result.counters = integrator.counters();
-  if (rhs.evaluations() > 0 && p.size() > 0) {
-    const double per = static_cast<double>(rhs.evaluations()) * static_cast<double>(p.size());
+  if (rhs.particle_updates() > 0) {
+    // Per particle update: N per global step, the active ones with individual steps.
+    const double per = static_cast<double>(rhs.particle_updates());
     result.counters.emplace_back("h_iterations_per_particle", rhs.density_iterations() / per);
     result.counters.emplace_back("neighbours_per_particle", rhs.pair_interactions() / per);
   }

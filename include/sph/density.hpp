@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "sph/active_set.hpp"
 #include "sph/domain.hpp"
 #include "sph/kernel.hpp"
 #include "sph/neighbours.hpp"
@@ -42,10 +43,13 @@ struct DensityStatistics {
 // omega. Builds `cells` (sized for the smallest support) for the passes that
 // follow. When `gathered` is given it receives each particle's gather list
 // (j with r < H h_i, sorted), from which the force pass's symmetric list is
-// built without a second search (symmetric_from_gathered).
+// built without a second search (symmetric_from_gathered). With `active`,
+// only those particles are solved (the others keep h, rho and omega; all are
+// neighbours), and row k of `gathered` belongs to active.index(k).
 template <int D>
 DensityStatistics compute_density(Particles<D>& particles, const Domain<D>& domain,
                                   const Kernel& kernel, const DensitySettings& settings,
-                                  CellList<D>& cells, NeighbourList* gathered = nullptr);
+                                  CellList<D>& cells, NeighbourList* gathered = nullptr,
+                                  const ActiveSet* active = nullptr);
 
 }  // namespace sph

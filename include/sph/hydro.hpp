@@ -11,6 +11,7 @@
 // options, and an effect that is off adds nothing to it.
 #pragma once
 
+#include "sph/active_set.hpp"
 #include "sph/domain.hpp"
 #include "sph/effects.hpp"
 #include "sph/kernel.hpp"
@@ -22,11 +23,13 @@ namespace sph {
 // Fills acceleration, du_dt and signal_velocity (overwriting them). The
 // time-step signal speed counts an approach speed w with the factor
 // max(2, signal_beta / 2): at least the viscosity's own (β/2 per unit of
-// approach speed), and never less than Phantom's c + 2|w|.
+// approach speed), and never less than Phantom's c + 2|w|. With `active`,
+// only those particles (row k of `neighbours` is particle active.index(k));
+// the others keep what they have.
 template <int D>
 void compute_forces(Particles<D>& particles, const Domain<D>& domain, const Kernel& kernel,
                     const NeighbourList& neighbours, double signal_beta,
-                    const PairTermSet<D>& pair_terms);
+                    const PairTermSet<D>& pair_terms, const ActiveSet* active = nullptr);
 
 // ∇·v and |∇×v| per particle (Price 2012 eq. 4.35-style estimates with the
 // grad-h factor), for the Balsara limiter and the viscosity switches; and
@@ -34,6 +37,7 @@ void compute_forces(Particles<D>& particles, const Domain<D>& domain, const Kern
 template <int D>
 void compute_velocity_gradients(Particles<D>& particles, const Domain<D>& domain,
                                 const Kernel& kernel, const NeighbourList& neighbours,
-                                const GradientRequest& request = {});
+                                const GradientRequest& request = {},
+                                const ActiveSet* active = nullptr);
 
 }  // namespace sph

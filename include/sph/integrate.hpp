@@ -18,10 +18,14 @@ namespace sph {
 
 // The step an integrator took: the time it reached and the signed step
 // (which the effects advance their state over).
+// With individual time steps only some particles finish a step: `finished`
+// lists them and `particle_dt` holds each one's step (indexed by particle).
 struct StepTaken {
   double time;
   double dt;
   bool stepped = true;  // false: t_stop was the current time, nothing moved
+  const std::vector<std::int32_t>* finished = nullptr;  // null: every particle, over dt
+  const ScalarArray* particle_dt = nullptr;
 };
 
 template <int D>
@@ -44,7 +48,10 @@ class Integrator {
   double step(Particles<D>& particles, double time, double t_stop) {
     const StepTaken taken = advance(particles, time, t_stop);
     if (taken.stepped) {
-      rhs_.advance_effects(particles, taken.dt);
+      if (taken.finished)
+        rhs_.advance_effects(particles, *taken.finished, *taken.particle_dt);
+      else
+        rhs_.advance_effects(particles, taken.dt);
       after_effects_advanced();
     }
     return taken.time;

@@ -142,4 +142,19 @@ class CellList {
 // order; deterministic for any thread count.
 void symmetric_from_gathered(const NeighbourList& gathered, NeighbourList& list);
 
+// The symmetric list of the active particles only: row k holds the j
+// (any particle, j != i) with |r_ij| < support max(h_i, h_j) for particle
+// i = active[k], in increasing index order: the rows of
+// symmetric_from_gathered for those particles. Its cost grows with the
+// active count (plus building cells for every particle, O(N) and cheap).
+// `gathered`, when given, holds the rows' gather lists (r < H h_i, as the
+// density pass finds them): then only particles of larger h are searched.
+// Deterministic for any thread count. Throws std::invalid_argument when some
+// support H h exceeds half a periodic box.
+template <int D>
+void active_symmetric_neighbours(const VecArray<D>& positions, const ScalarArray& smoothing_length,
+                                 double support, const Domain<D>& domain,
+                                 const std::vector<std::int32_t>& active,
+                                 const NeighbourList* gathered, NeighbourList& list);
+
 }  // namespace sph

@@ -34,6 +34,8 @@ struct Particles {
   ScalarArray viscosity_limiter;             // Cullen & Dehnen ξ_i (their eq. 18)
   ScalarArray alpha_u;                       // switched conductivity parameter per particle
   ScalarArray energy_laplacian;              // ∇²u, the conductivity switch's source
+  // Individual time steps only: the bin of each particle's last step.
+  IdArray time_bin;
 
   Particles() = default;
   explicit Particles(Eigen::Index n) { resize(n); }

@@ -42,10 +42,24 @@ class RightHandSide {
   // acceleration, du_dt, signal_velocity.
   void evaluate(Particles<D>& particles);
 
+  // The same for the active particles of a sub-step of individual time
+  // steps (`active`: increasing indices). Every particle is wrapped and its
+  // pressure and sound speed follow its (predicted) u; the others keep h,
+  // rho, Omega, acceleration, du/dt and signal velocity. neighbours() then
+  // holds one row per active particle.
+  void evaluate_active(Particles<D>& particles, const std::vector<std::int32_t>& active);
+  // The neighbour rows of `active` at the particles' current positions and
+  // h, without evaluating (a restart's first limiter pass).
+  void find_active_neighbours(const Particles<D>& particles,
+                              const std::vector<std::int32_t>& active);
+
   // Lets every enabled effect advance its own state (the viscosity and
   // conductivity switches) over a step of length dt just taken; the state at
   // the end of the step has just been evaluated. dt < 0 integrates backwards.
   void advance_effects(Particles<D>& particles, double dt);
+  // The same for the particles of `active` only, each over its own step dt[i].
+  void advance_effects(Particles<D>& particles, const std::vector<std::int32_t>& active,
+                       const ScalarArray& dt);
 
   // Throws StateError naming the first bad particle.
   void check_state(const Particles<D>& particles, double time, std::int64_t step) const;
@@ -57,6 +71,8 @@ class RightHandSide {
   const NeighbourList& neighbours() const { return neighbours_; }
   const DensityStatistics& last_density_statistics() const { return density_stats_; }
   std::int64_t evaluations() const { return evaluations_; }
+  // Particles evaluated, over all evaluations (N per global step).
+  std::int64_t particle_updates() const { return particle_updates_; }
   std::int64_t pair_interactions() const { return pair_interactions_; }
   // Over all evaluations: h iterations and density-loop kernel evaluations.
   std::int64_t density_iterations() const { return density_iterations_; }
@@ -75,6 +91,7 @@ class RightHandSide {
   NeighbourList neighbours_;  // r < H max(h_i, h_j), for every pair loop
   DensityStatistics density_stats_;
   std::int64_t evaluations_ = 0;
+  std::int64_t particle_updates_ = 0;
   std::int64_t pair_interactions_ = 0;
   std::int64_t density_iterations_ = 0;
   std::int64_t density_kernel_evaluations_ = 0;

@@ -45,6 +45,8 @@ class RunLog {
   void banner(const std::string& text);
   void step(std::int64_t step, double time, double dt, std::size_t particles, double elapsed);
   void snapshot(const std::string& name, std::int64_t step, double time, double elapsed);
+  // Particle updates so far (N per global step), shown beside the step.
+  void particle_updates(std::int64_t updates) { particle_updates_ = updates; }
   void finish();
 
  private:
@@ -55,6 +57,7 @@ class RunLog {
   double t_end_, heartbeat_seconds_;
   double last_line_ = 0, last_redraw_ = -1;
   bool redraw_pending_ = false;
+  std::int64_t particle_updates_ = 0;
   EtaEstimator eta_;
 };
 

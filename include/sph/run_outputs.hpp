@@ -70,9 +70,11 @@ class RunOutputs {
 
   // Whether statistics.csv already holds the row of the restart step.
   bool has_restart_row() const { return has_restart_row_; }
-  // One row: the time, step, dt, conserved totals and wall time.
+  // One row: the time, step, dt, conserved totals, the particle updates
+  // since the row before (N per global step; the active particles with
+  // individual steps) and wall time.
   void statistics(double time, std::int64_t step, double dt, const Totals& totals,
-                  double wall_seconds);
+                  std::int64_t particle_updates, double wall_seconds);
   // Writes snapshot `index` (statistics first reach the disk) and the series.
   std::filesystem::path snapshot(int index, const Particles<D>& particles, const Domain<D>& domain,
                                  double time, std::int64_t step, const Integrator<D>& integrator,

@@ -49,10 +49,13 @@ typename ArtificialConductivity<D>::PairTerms ArtificialConductivity<D>::pair_te
 }
 
 template <int D>
-void ArtificialConductivity<D>::advance(Particles<D>& p, double dt) const {
+void ArtificialConductivity<D>::advance(Particles<D>& p, const ActiveSet& active,
+                                        const StepLengths& step) const {
   const Settings& cs = settings_;
   if (!cs.switched()) return;
-  for (Eigen::Index i = 0; i < p.size(); ++i) {
+  for (Eigen::Index k = 0; k < active.size(); ++k) {
+    const Eigen::Index i = active.index(k);
+    const double dt = step.of(i);
     const double h = p.smoothing_length[i];
     const double rate_decay = cs.decay * std::max(p.signal_velocity[i], 1e-300) / h;
     const double u = p.internal_energy[i];

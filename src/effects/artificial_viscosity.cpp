@@ -51,11 +51,14 @@ typename ArtificialViscosity<D>::PairTerms ArtificialViscosity<D>::pair_terms(co
 }
 
 template <int D>
-void ArtificialViscosity<D>::advance(Particles<D>& p, double dt) const {
+void ArtificialViscosity<D>::advance(Particles<D>& p, const ActiveSet& active,
+                                     const StepLengths& step) const {
   const Eigen::Index n = p.size();
   const Settings& s = settings_;
   if (s.switch_kind == ViscositySwitch::morris_monaghan) {
-    for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index k = 0; k < active.size(); ++k) {
+      const Eigen::Index i = active.index(k);
+      const double dt = step.of(i);
       const double c = std::max(p.sound_speed[i], 1e-300);
       const double rate_decay = s.decay * c / p.smoothing_length[i];  // 1/τ
       const double source = std::max(-p.velocity_divergence[i], 0.0);
@@ -66,7 +69,9 @@ void ArtificialViscosity<D>::advance(Particles<D>& p, double dt) const {
   if (s.cullen_dehnen()) {
     const bool first = p.velocity_divergence_previous.size() != n;
     if (first) p.velocity_divergence_previous = p.velocity_divergence;
-    for (Eigen::Index i = 0; i < n; ++i) {
+    for (Eigen::Index k = 0; k < active.size(); ++k) {
+      const Eigen::Index i = active.index(k);
+      const double dt = step.of(i);
       const double h = p.smoothing_length[i];
       const double vsig = std::max(p.signal_velocity[i], 1e-300);
       const double div_rate =
@@ -79,8 +84,8 @@ void ArtificialViscosity<D>::advance(Particles<D>& p, double dt) const {
       else
         p.alpha[i] =
             alpha_loc + (p.alpha[i] - alpha_loc) * std::exp(-std::abs(dt) * s.decay * vsig / h);
+      p.velocity_divergence_previous[i] = p.velocity_divergence[i];
     }
-    p.velocity_divergence_previous = p.velocity_divergence;
   }
 }
 

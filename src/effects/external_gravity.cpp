@@ -8,10 +8,14 @@
 namespace sph {
 
 template <int D>
-void ExternalGravity<D>::apply(Particles<D>& p) const {
+void ExternalGravity<D>::apply(Particles<D>& p, const ActiveSet& active) const {
   Vec<D> a;
   for (int k = 0; k < D; ++k) a[k] = settings_.acceleration[k];
-  p.acceleration.colwise() += a;
+  if (active.is_all()) {
+    p.acceleration.colwise() += a;
+    return;
+  }
+  for (Eigen::Index k = 0; k < active.size(); ++k) p.acceleration.col(active.index(k)) += a;
 }
 
 template <int D>

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <limits>
 
+#include "sph/block_leapfrog.hpp"
 #include "sph/integrate.hpp"
 #include "sph/json.hpp"
 #include "sph/registry.hpp"
@@ -53,6 +54,7 @@ template <int D>
 std::vector<std::pair<std::string, double>> Leapfrog<D>::counters() const {
   return {{"steps", static_cast<double>(steps_)},
           {"rhs_evaluations", static_cast<double>(rhs_.evaluations())},
+          {"particle_updates", static_cast<double>(rhs_.particle_updates())},
           {"min_step", min_dt_},
           {"max_step", max_dt_}};
 }
@@ -72,11 +74,32 @@ namespace {
 
 template <int D>
 std::unique_ptr<Integrator<D>> make_leapfrog(const Scene& scene, RightHandSide<D>& rhs) {
+  const Config& c = scene.config;
+  if (c.string("integrator.leapfrog.time_steps") == "individual") {
+    if (scene.fixed_dt > 0.0)
+      throw ConfigError(scene.source +
+                        ": integrator.fixed_dt is a global step; it needs "
+                        "integrator.leapfrog.time_steps = \"global\"");
+    BlockStepSettings settings;
+    settings.steps = scene.time_steps;
+    settings.max_depth = static_cast<int>(c.integer("integrator.leapfrog.max_depth"));
+    settings.limiter = c.boolean("integrator.leapfrog.limiter");
+    return std::make_unique<BlockLeapfrog<D>>(rhs, settings);
+  }
   return std::make_unique<Leapfrog<D>>(rhs, scene.time_steps, scene.fixed_dt);
 }
 
 Schema leapfrog_keys() {
-  return {};
+  return {
+      string_key("integrator.leapfrog.time_steps", "global",
+                 "global: every particle at the smallest step; individual: each in its own "
+                 "power-of-two bin of the output interval",
+                 {"global", "individual"}),
+      integer_key("integrator.leapfrog.max_depth", 30,
+                  "individual steps: the deepest bin K, the smallest step interval / 2^K", 1, 52),
+      bool_key("integrator.leapfrog.limiter", true,
+               "individual steps: wake-up limiter, no step more than 4x a neighbour's"),
+  };
 }
 
 }  // namespace

@@ -120,6 +120,19 @@ const std::vector<Field<D>>& field_table() {
        &P::velocity_divergence_previous, kInverseTime, true},
       {"ConductivityAlphas", nullptr, "Time-dependent conductivity parameter alpha_u,i",
        &P::alpha_u, kNone, true},
+      // The gradient pass's results: with individual steps a particle that
+      // is not active keeps them, so a restart needs them as they were.
+      {"VelocityDivergences", nullptr, "div v of the last evaluation", &P::velocity_divergence,
+       kInverseTime, true},
+      {"VelocityCurls", nullptr, "|curl v| of the last evaluation", &P::velocity_curl, kInverseTime,
+       true},
+      {"ViscosityLimiters", nullptr, "Cullen & Dehnen limiter xi_i of the last evaluation",
+       &P::viscosity_limiter, kNone, true},
+      {"EnergyLaplacians", nullptr, "Laplacian of u of the last evaluation", &P::energy_laplacian,
+       UnitPowers{0, 0, -2}, true},
+      {"TimeBins", nullptr,
+       "Individual time steps: the bin b of each particle's last step, dt = interval / 2^b",
+       &P::time_bin, kNone, true},
   };
   return table;
 }

@@ -531,10 +531,10 @@ TEST_F(CliRun, StatisticsHaveTheDocumentedColumns) {
   std::getline(csv, header);
   EXPECT_EQ(header,
             "time,step,dt,mass,momentum_x,momentum_y,momentum_z,kinetic_energy,thermal_energy,"
-            "total_energy,wall_seconds");
+            "total_energy,particle_updates,wall_seconds");
   int rows = 0;
   while (std::getline(csv, row)) {
-    EXPECT_EQ(std::count(row.begin(), row.end(), ','), 10) << row;
+    EXPECT_EQ(std::count(row.begin(), row.end(), ','), 11) << row;
     ++rows;
   }
   EXPECT_GE(rows, 2);  // the start and at least one step

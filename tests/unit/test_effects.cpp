@@ -85,10 +85,10 @@ TEST(CullenDehnenSwitch, JumpsToTheLocalValueThenDecaysWithItsTimeScale) {
   p.velocity_divergence.setConstant(1, -30.0);
   const ArtificialViscosity<1> viscosity(*cullen_dehnen().viscosity);
   const double dt = 0.01, A = 30.0 / dt, h2A = 0.01 * A;
-  viscosity.advance(p, dt);
+  viscosity.advance(p, ActiveSet::all(1), StepLengths{dt});
   const double alpha_loc = h2A / (4.0 + h2A);
   EXPECT_DOUBLE_EQ(p.alpha[0], alpha_loc);
-  viscosity.advance(p, dt);  // ∇·v unchanged: no source
+  viscosity.advance(p, ActiveSet::all(1), StepLengths{dt});  // ∇·v unchanged: no source
   EXPECT_NEAR(p.alpha[0], alpha_loc * std::exp(-dt * 0.1 * 2.0 / 0.1), 1e-15);
   EXPECT_DOUBLE_EQ(p.velocity_divergence_previous[0], -30.0);
 }

@@ -78,11 +78,11 @@ class ArtificialConductivity {
   // when a viscosity switch runs (SPHENIX eq. 28): conduction at contacts,
   // not on top of the viscosity in shocks.
   PairTerms pair_terms(const Particles<D>& particles, const EffectSet<D>& effects);
-  void apply(Particles<D>&) const {}
+  void apply(Particles<D>&, const ActiveSet&) const {}
   // Price (2008) switch: dα_u/dt = -(α_u - α_u,min)/τ + S (α_u,max - α_u),
   // S = h |∇²u| / sqrt(u) (the source bounded by α_u,max as Rosswog et al.
   // 2000 bound α), advanced exactly like the Morris & Monaghan α.
-  void advance(Particles<D>& particles, double dt) const;
+  void advance(Particles<D>& particles, const ActiveSet& active, const StepLengths& dt) const;
   double potential_energy(const Particles<D>&) const { return 0.0; }
 
  private:

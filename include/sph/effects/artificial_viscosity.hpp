@@ -76,7 +76,7 @@ class ArtificialViscosity {
   // Effective α_i for this pass: α_i (or the constant α) times the Balsara
   // factor |∇·v| / (|∇·v| + |∇×v| + 1e-4 c/h) when the limiter is on.
   PairTerms pair_terms(const Particles<D>& particles, const EffectSet<D>& effects);
-  void apply(Particles<D>&) const {}
+  void apply(Particles<D>&, const ActiveSet&) const {}
   // Advances α_i over a step of length dt (the state at the end of the step
   // has just been evaluated; dt < 0 integrates backwards):
   //  - Morris & Monaghan (1997): dα/dt = -(α - α_min)/τ + max(-∇·v, 0)(α_max - α),
@@ -84,7 +84,7 @@ class ArtificialViscosity {
   //  - Cullen & Dehnen (2010) eqs. 13-18: A_i = ξ_i max(-d(∇·v)/dt, 0) with
   //    d(∇·v)/dt from the last two evaluations, α_loc = α_max h² A / (v_sig² + h² A);
   //    α_i jumps up to α_loc at once and decays towards it with τ = h/(decay v_sig).
-  void advance(Particles<D>& particles, double dt) const;
+  void advance(Particles<D>& particles, const ActiveSet& active, const StepLengths& dt) const;
   double potential_energy(const Particles<D>&) const { return 0.0; }
 
  private:

@@ -9,8 +9,11 @@
 //                                             per pass: a std::variant of the pair
 //                                             terms it adds to the force loop
 //                                             (std::variant<NoPairTerm> for none)
-//   void apply(Particles<D>&) const           body term, after the force loop
-//   void advance(Particles<D>&, double dt)    its evolved state, after each step
+//   void apply(Particles<D>&, const ActiveSet&) const
+//                                             body term, after the force loop
+//   void advance(Particles<D>&, const ActiveSet&, const StepLengths&) const
+//                                             its evolved state, after each step
+//                                             of the particles that took one
 //   double potential_energy(const Particles<D>&) const   for energy accounting
 //
 // A pair term is a small value type: begin(i) loads what it needs of particle
@@ -22,6 +25,7 @@
 
 #include <cstdint>
 
+#include "sph/active_set.hpp"
 #include "sph/types.hpp"
 
 namespace sph {

@@ -29,8 +29,8 @@ class ExternalGravity {
   void request(GradientRequest&) const {}
   void allocate(Particles<D>&) const {}
   PairTerms pair_terms(const Particles<D>&, const EffectSet<D>&) { return NoPairTerm{}; }
-  void apply(Particles<D>& particles) const;
-  void advance(Particles<D>&, double) const {}
+  void apply(Particles<D>& particles, const ActiveSet& active) const;
+  void advance(Particles<D>&, const ActiveSet&, const StepLengths&) const {}
   double potential_energy(const Particles<D>& particles) const;
 
  private:
