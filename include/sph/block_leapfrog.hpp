@@ -18,8 +18,10 @@
 //   - the active particles (their step ends at t') get density, gradients
 //     and forces (RightHandSide::evaluate_active), the closing half kick,
 //     a new bin and the opening half kick of their next step; the others keep
-//     rho, h, Omega and a from their last evaluation, their pressure
-//     following the predicted u;
+//     Omega and a from their last evaluation, with rho and h predicted from
+//     it by the continuity equation, rho = rho_0 exp(-div v (t - t_0)),
+//     h = h_0 exp(div v (t - t_0) / D) (as GADGET-2 drifts them), and their
+//     pressure follows the predicted rho and u;
 //   - the wake-up limiter (Saitoh & Makino 2009, ApJ 697, L99; Durier &
 //     Dalla Vecchia 2012, MNRAS 419, 465): no particle's step is more than
 //     4x any neighbour's. An active particle takes at least the bin of its
@@ -81,6 +83,7 @@ class BlockLeapfrog final : public Integrator<D> {
   std::vector<std::int64_t> begin_, end_;  // each particle's step, in ticks
   VecArray<D> v_half_;
   ScalarArray u_half_;
+  ScalarArray rho_begin_, h_begin_;  // density and h of each particle's last evaluation
   std::vector<std::int32_t> active_;
   ScalarArray active_dt_;
   double last_dt_ = 0.0, min_dt_ = 0.0, max_dt_ = 0.0;

@@ -48,6 +48,9 @@ class RightHandSide {
   // rho, Omega, acceleration, du/dt and signal velocity. neighbours() then
   // holds one row per active particle.
   void evaluate_active(Particles<D>& particles, const std::vector<std::int32_t>& active);
+  // Asks the gradient pass for div v in every evaluation (individual time
+  // steps predict the density of the particles that are not active from it).
+  void require_velocity_divergence() { gradients_.velocity_gradients = true; }
   // The neighbour rows of `active` at the particles' current positions and
   // h, without evaluating (a restart's first limiter pass).
   void find_active_neighbours(const Particles<D>& particles,

@@ -23,6 +23,7 @@ std::vector<std::int32_t> all_indices(Eigen::Index n) {
 template <int D>
 BlockLeapfrog<D>::BlockLeapfrog(RightHandSide<D>& rhs, BlockStepSettings settings)
     : Integrator<D>(rhs), settings_(settings) {
+  rhs.require_velocity_divergence();
   if (settings_.max_depth < 1 || settings_.max_depth > 52)
     throw std::invalid_argument("individual time steps: max_depth must be within 1..52, not " +
                                 std::to_string(settings_.max_depth));
@@ -81,6 +82,8 @@ void BlockLeapfrog<D>::start_block(Particles<D>& p, double time, double t_stop) 
   end_.assign(n, 0);
   v_half_.resize(D, n);
   u_half_.resize(n);
+  rho_begin_ = p.density;  // every particle was evaluated at the block's start
+  h_begin_ = p.smoothing_length;
   p.time_bin.resize(n);
   const std::vector<std::int32_t> all = all_indices(n);
   if (!rows_for_all_) rhs_.find_active_neighbours(p, all);  // each step ended at the block's end
@@ -175,6 +178,13 @@ StepTaken BlockLeapfrog<D>::advance(Particles<D>& p, double time, double t_stop)
     const double since_mid = 0.5 * static_cast<double>(2 * next - begin_[i] - end_[i]) * tick_;
     p.velocity.col(i) = v_half_.col(i) + since_mid * p.acceleration.col(i);
     p.internal_energy[i] = u_half_[i] + since_mid * p.du_dt[i];
+    if (end_[i] != next) {
+      // Not active: its density and h follow its last div v.
+      const double since_evaluation = static_cast<double>(next - begin_[i]) * tick_;
+      const double compression = -p.velocity_divergence[i] * since_evaluation;
+      p.density[i] = rho_begin_[i] * std::exp(compression);
+      p.smoothing_length[i] = h_begin_[i] * std::exp(-compression / D);
+    }
   }
   now_ = next;
   active_.clear();
@@ -190,6 +200,8 @@ StepTaken BlockLeapfrog<D>::advance(Particles<D>& p, double time, double t_stop)
     p.internal_energy[i] = u_half_[i] + half * p.du_dt[i];
     active_dt_[i] = step;
     p.time_bin[i] = bin_[i];
+    rho_begin_[i] = p.density[i];
+    h_begin_[i] = p.smoothing_length[i];
   }
   const bool block_done = now_ == ticks_of(0);
   if (block_done)
