@@ -23,7 +23,6 @@ class ActiveSet {
   Eigen::Index size() const { return list_ ? static_cast<Eigen::Index>(list_->size()) : n_; }
   Eigen::Index index(Eigen::Index k) const { return list_ ? (*list_)[k] : k; }
   bool is_all() const { return list_ == nullptr; }
-  Eigen::Index particles() const { return n_; }
 
  private:
   ActiveSet(Eigen::Index n, const std::vector<std::int32_t>* list) : n_(n), list_(list) {}

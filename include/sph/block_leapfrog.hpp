@@ -52,7 +52,9 @@ class BlockLeapfrog final : public Integrator<D> {
   BlockLeapfrog(RightHandSide<D>& rhs, BlockStepSettings settings);
   void initialise(Particles<D>& particles, double time) override;
   // A snapshot is synchronised (every step ended at its time) and carries the
-  // last evaluation's fields: only the neighbour rows are found again.
+  // last evaluation's fields: only the neighbour rows are found again (a
+  // snapshot without div v, from a run without a gradient pass, is
+  // evaluated afresh).
   void resume(Particles<D>& particles, double time) override;
   double last_step() const override { return last_dt_; }
   // steps (sub-steps), particle_updates (the active particles over all
@@ -80,6 +82,7 @@ class BlockLeapfrog final : public Integrator<D> {
   bool rows_for_all_ = false;  // the right-hand side's rows are every particle's
   std::int64_t now_ = 0;       // the current tick
   std::vector<int> bin_;
+  std::vector<int> row_of_;  // the limiter's scratch: a starting particle's row, else -1
   std::vector<std::int64_t> begin_, end_;  // each particle's step, in ticks
   VecArray<D> v_half_;
   ScalarArray u_half_;

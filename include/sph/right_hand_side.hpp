@@ -110,9 +110,5 @@ struct Totals {
 
 template <int D>
 Totals compute_totals(const Particles<D>& particles, const EffectSet<D>& effects);
-template <int D>
-Totals compute_totals(const Particles<D>& particles, const EffectSettings& effects) {
-  return compute_totals(particles, EffectSet<D>(effects));
-}
 
 }  // namespace sph

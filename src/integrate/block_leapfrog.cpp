@@ -44,7 +44,13 @@ void BlockLeapfrog<D>::initialise(Particles<D>& p, double /*time*/) {
 }
 
 template <int D>
-void BlockLeapfrog<D>::resume(Particles<D>& p, double /*time*/) {
+void BlockLeapfrog<D>::resume(Particles<D>& p, double time) {
+  // A snapshot of a run that had no gradient pass (global steps, no switch)
+  // lacks the div v that predicts the inactive particles' density: evaluate.
+  if (p.velocity_divergence.size() != p.size()) {
+    initialise(p, time);
+    return;
+  }
   rhs_.find_active_neighbours(p, all_indices(p.size()));
   rows_for_all_ = true;
   in_block_ = false;
@@ -78,6 +84,7 @@ void BlockLeapfrog<D>::start_block(Particles<D>& p, double time, double t_stop) 
   tick_ = (t_stop - time) * std::ldexp(1.0, -settings_.max_depth);
   now_ = 0;
   bin_.assign(n, 0);
+  row_of_.assign(n, -1);
   begin_.assign(n, 0);
   end_.assign(n, 0);
   v_half_.resize(D, n);
@@ -107,15 +114,16 @@ void BlockLeapfrog<D>::begin_steps(Particles<D>& p, const std::vector<std::int32
     // 2. At most 4x its neighbours' steps: at least the deepest neighbour's
     //    bin less 2, iterated over the starting set until it settles (a
     //    Jacobi sweep: the result does not depend on the order).
-    std::vector<int> position(static_cast<std::size_t>(p.size()), -1);
-    for (Eigen::Index k = 0; k < count; ++k) position[starting[k]] = static_cast<int>(k);
+    // row_of_: each starting particle's row, -1 for the rest (set and reset
+    // here, so a sub-step's cost follows the starting count, not N).
+    for (Eigen::Index k = 0; k < count; ++k) row_of_[starting[k]] = static_cast<int>(k);
     for (bool changed = true; changed;) {
       changed = false;
       std::vector<int> next = bin;
       for (Eigen::Index k = 0; k < count; ++k)
         for (std::int64_t s = rows.offset[k]; s < rows.offset[k + 1]; ++s) {
           const std::int32_t j = rows.index[s];
-          const int bj = position[j] >= 0 ? bin[position[j]] : bin_[j];
+          const int bj = row_of_[j] >= 0 ? bin[row_of_[j]] : bin_[j];
           if (bj - 2 > next[k]) {
             next[k] = std::min(bj - 2, settings_.max_depth);
             changed = true;
@@ -123,6 +131,7 @@ void BlockLeapfrog<D>::begin_steps(Particles<D>& p, const std::vector<std::int32
         }
       bin = std::move(next);
     }
+    for (Eigen::Index k = 0; k < count; ++k) row_of_[starting[k]] = -1;
   }
   // 3. The new steps and their opening half kicks.
   for (Eigen::Index k = 0; k < count; ++k) {

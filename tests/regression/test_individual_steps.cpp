@@ -156,6 +156,23 @@ TEST(IndividualSteps, RestartContinuesBitForBit) {
   EXPECT_TRUE(a.particles.time_bin == b.particles.time_bin);
 }
 
+// A snapshot of a global-step run without a gradient pass (no switch) has
+// no div v; continuing it with individual steps evaluates afresh and runs on.
+TEST(IndividualSteps, ContinueAGlobalRunThatStoredNoDivergence) {
+  const std::vector<std::string> base{"problem.resolution=96", "time.end=0.04",
+                                      "output.every=0.02"};
+  TempFolder global_run("individual_from_global_a"), continued("individual_from_global_b");
+  const RunResult g = run_in(named_scene("sod", base), global_run.path());
+  ASSERT_EQ(g.snapshots.size(), 3u);
+  ASSERT_EQ(read_snapshot<1>(g.snapshots[1]).particles.velocity_divergence.size(), 0);
+  std::vector<std::string> individual = base;
+  individual.push_back("integrator.leapfrog.time_steps=individual");
+  const RunResult r = run_in(named_scene("sod", individual), continued.path(), g.snapshots[1]);
+  EXPECT_EQ(r.end_time, 0.04);
+  // The same tube: the density L1 of the two ends within 10% of each other.
+  EXPECT_NEAR(metric(r, "L1_density"), metric(g, "L1_density"), 0.1 * metric(g, "L1_density"));
+}
+
 // The same answer, bit for bit, on one thread and on two.
 TEST(IndividualSteps, ResultsDoNotDependOnTheThreadCount) {
   const Scene scene =
