@@ -26,6 +26,10 @@ find_package(GTest REQUIRED)
 find_package(benchmark QUIET)
 
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Nothing reads errno after a maths call: without this, std::sqrt in a pair
+# loop carries a branch to set it, and the loop does not vectorise. The
+# results are unchanged.
+add_compile_options(-fno-math-errno)
 if(CMAKE_BUILD_TYPE STREQUAL "Release" AND SPH_NATIVE AND NOT SPH_SANITIZE)
   # GCC 12 reports false -Wmaybe-uninitialized inside Eigen's AVX-512
   # reductions (avx512fintrin.h); the warning stays on for other builds.

@@ -6,6 +6,8 @@
 #include <limits>
 #include <sstream>
 
+#include "sph/lanes.hpp"
+
 namespace sph {
 
 namespace {
@@ -23,10 +25,22 @@ std::string describe_position(const Vec<D>& x) {
 // Why a particle stopped before converging.
 enum class Outcome { converged, no_root, not_converged };
 
-struct Candidate {
-  double r;
-  double m;
-  std::int32_t j;
+// A particle's candidate neighbours as arrays the kernel loops vectorise
+// over: distance, mass and index, padded to whole lanes with r = m = 0
+// (terms that add zero).
+struct Candidates {
+  std::vector<double> r, m;
+  std::vector<std::int32_t> j;
+  std::vector<double> run;  // r² over one run of cells, before the test
+  int count = 0;            // real entries; the arrays hold padded_to_lanes(count)
+
+  void ensure(std::size_t n) {
+    if (r.size() >= n) return;
+    const std::size_t size = std::max(n, 2 * r.size());
+    r.resize(size);
+    m.resize(size);
+    j.resize(size);
+  }
 };
 
 // Gather radius / support: h changes by well under this between steps.
@@ -42,24 +56,100 @@ struct ParticleResult {
   std::int64_t evaluations = 0;
 };
 
+// The j != i within `radius` of particle i, from the cells' runs: a
+// branch-free loop (the test of r decides only whether the next write
+// overwrites this one), then the square roots and masses in vector loops.
 template <int D>
 void gather(const CellList<D>& cells, const Particles<D>& p, const Domain<D>& domain,
-            Eigen::Index i, double radius, std::vector<Candidate>& out) {
-  out.clear();
+            Eigen::Index i, double radius, Candidates& out) {
   const Vec<D> xi = p.position.col(i);
   const double r2_max = radius * radius;
-  cells.for_each_candidate(xi, radius, [&](std::int32_t j, const double* xj) {
-    const double r2 = domain.separation(xi, Eigen::Map<const Vec<D>>(xj)).squaredNorm();
-    if (r2 < r2_max && j != i) out.push_back({std::sqrt(r2), p.mass[j], j});
+  // Minimum image as Domain::separation takes it: one shift of a box length
+  // when |dx| exceeds half of it (never on an open axis).
+  std::array<double, D> length, half;
+  for (int k = 0; k < D; ++k) {
+    length[k] = domain.upper[k] - domain.lower[k];
+    half[k] = domain.periodic(k) ? 0.5 * length[k] : std::numeric_limits<double>::infinity();
+  }
+  std::array<const double*, D> x;
+  for (int k = 0; k < D; ++k) x[k] = cells.sorted_coordinate(k);
+  const std::int32_t* order = cells.order().data();
+  const std::int32_t self = static_cast<std::int32_t>(i);
+  int n = 0;
+  cells.for_each_range(xi, radius, [&](std::int64_t a, std::int64_t b) {
+    const int len = static_cast<int>(b - a);
+    out.ensure(static_cast<std::size_t>(n + len) + kLanes);
+    if (out.run.size() < static_cast<std::size_t>(len)) out.run.resize(2 * len);
+    double* run = out.run.data();
+#pragma omp simd
+    for (int t = 0; t < len; ++t) {
+      double r2 = 0.0;
+      for (int k = 0; k < D; ++k) {
+        double d = xi[k] - x[k][a + t];
+        d = d > half[k] ? d - length[k] : (d < -half[k] ? d + length[k] : d);
+        r2 += d * d;
+      }
+      run[t] = r2;
+    }
+    double* r2_out = out.r.data();
+    std::int32_t* j_out = out.j.data();
+    for (int t = 0; t < len; ++t) {
+      const std::int32_t j = order[a + t];
+      r2_out[n] = run[t];
+      j_out[n] = j;
+      n += (run[t] < r2_max) & (j != self);
+    }
   });
+  out.ensure(static_cast<std::size_t>(padded_to_lanes(n)));
+  out.count = n;
+  double* r = out.r.data();
+  double* m = out.m.data();
+  const std::int32_t* j = out.j.data();
+  const double* mass = p.mass.data();
+#pragma omp simd
+  for (int s = 0; s < n; ++s) {
+    r[s] = std::sqrt(r[s]);
+    m[s] = mass[j[s]];
+  }
+  for (int s = n; s < padded_to_lanes(n); ++s) r[s] = m[s] = 0.0;
+}
+
+// Σ_j m_j w(q_j) and Σ_j m_j (D w + q w')(q_j), q = r/h, over the
+// candidates: the density and -h/(σ/h^D) times its h-derivative, without
+// the self term.
+template <int D>
+void kernel_sums(const Kernel& kernel, const Candidates& c, double h_inv, double& sum_w,
+                 double& sum_dh) {
+  constexpr int kBatch = Kernel::kBatch;
+  alignas(64) double q[kBatch], w[kBatch], dw[kBatch];
+  Lanes lane_w{}, lane_dh{};
+  const int n = padded_to_lanes(c.count);
+  for (int start = 0; start < n; start += kBatch) {
+    const int len = std::min(kBatch, n - start);  // whole lanes
+    const double* r = c.r.data() + start;
+    const double* m = c.m.data() + start;
+#pragma omp simd
+    for (int s = 0; s < len; ++s) q[s] = r[s] * h_inv;
+    kernel.w_batch(q, w, len);
+    kernel.dw_dq_batch(q, dw, len);
+    for (int s = 0; s < len; s += kLanes)
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        lane_w[l] += m[s + l] * w[s + l];
+        lane_dh[l] += m[s + l] * (D * w[s + l] + q[s + l] * dw[s + l]);
+      }
+  }
+  sum_w = sum_lanes(lane_w);
+  sum_dh = sum_lanes(lane_dh);
 }
 
 template <int D>
 ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
                               const Domain<D>& domain, const Kernel& kernel,
                               const DensitySettings& settings, Eigen::Index i, double h_limit,
-                              std::vector<Candidate>& candidates) {
+                              Candidates& candidates) {
   const double support = kernel.support();
+  const double w0 = kernel.w(0.0);
   const double mi = p.mass[i];
   const double target = mi * std::pow(settings.eta, D);  // rho h^D at the root
   ParticleResult result;
@@ -77,16 +167,13 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
       gather(cells, p, domain, i, radius, candidates);
     }
     const double h_inv = 1.0 / h;
-    double W0, dW0;
-    kernel.density_terms(0.0, h_inv, W0, dW0);
-    double rho = mi * W0, drho_dh = mi * dW0;
-    for (const Candidate& c : candidates) {
-      double W, dW;
-      kernel.density_terms(c.r, h_inv, W, dW);
-      rho += c.m * W;
-      drho_dh += c.m * dW;
-    }
-    result.evaluations += static_cast<std::int64_t>(candidates.size());
+    double sum_w, sum_dh;
+    kernel_sums<D>(kernel, candidates, h_inv, sum_w, sum_dh);
+    // The self term: q = 0.
+    const double norm = kernel.normalisation() * std::pow(h_inv, D);
+    const double rho = norm * (mi * w0 + sum_w);
+    const double drho_dh = -norm * h_inv * (mi * D * w0 + sum_dh);
+    result.evaluations += candidates.count;
     const double h_D = std::pow(h, D);
     const double f = rho - target / h_D;
     (f < 0.0 ? lo : hi) = h;
@@ -166,7 +253,7 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
   std::vector<std::int32_t> list_count(gathered ? n : 0);
 #pragma omp parallel
   {
-    std::vector<Candidate> candidates;
+    Candidates candidates;
     std::vector<std::int32_t>& own = thread_lists[omp_get_thread_num()];
     own.clear();
 #pragma omp for schedule(dynamic, 64)
@@ -177,8 +264,8 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
         list_thread[i] = omp_get_thread_num();
         list_start[i] = static_cast<std::int64_t>(own.size());
         const double reach = support * results[i].h;
-        for (const Candidate& c : candidates)
-          if (c.r < reach) own.push_back(c.j);
+        for (int s = 0; s < candidates.count; ++s)
+          if (candidates.r[s] < reach) own.push_back(candidates.j[s]);
         std::sort(own.begin() + list_start[i], own.end());
         list_count[i] = static_cast<std::int32_t>(own.size() - list_start[i]);
       }

@@ -3,17 +3,80 @@
 #include <omp.h>
 
 #include <Eigen/Geometry>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <tuple>
+#include <type_traits>
 #include <variant>
+
+#include "sph/lanes.hpp"
 
 namespace sph {
 
 namespace {
 
+// The geometry of up to Kernel::kBatch neighbours of one particle, as
+// arrays over the neighbours (padded to whole lanes with pairs that add
+// zero): separation, distance, 1/r and dw/dq at q_i = r/h_i and q_j = r/h_j.
+// Filled by vector loops; the kernel is evaluated in batches.
+template <int D>
+struct NeighbourBatch {
+  static constexpr int kSize = Kernel::kBatch;
+  alignas(64) double dx[D][kSize];
+  alignas(64) double r[kSize], r_inv[kSize], qi[kSize], qj[kSize], dwi[kSize], dwj[kSize];
+  alignas(64) std::int32_t j[kSize];  // the neighbour; a padding pair has j = i
+  int count = 0;                      // real neighbours
+  int padded = 0;                     // count rounded up to whole lanes
+
+  // Neighbours index[0..n) of the particle at xi with 1/h = hi_inv.
+  void fill(const Domain<D>& domain, const double* position, const double* h_inv, Eigen::Index i,
+            double hi_inv, const std::int32_t* index, int n, const Kernel& kernel,
+            bool with_hj = true) {
+    const Vec<D> xi = Eigen::Map<const Vec<D>>(position + D * i);
+    count = n;
+    padded = padded_to_lanes(n);
+    std::array<double, D> length, half;
+    for (int k = 0; k < D; ++k) {
+      length[k] = domain.upper[k] - domain.lower[k];
+      half[k] = domain.periodic(k) ? 0.5 * length[k] : std::numeric_limits<double>::infinity();
+    }
+    const double beyond = 2.0 * kernel.support();  // q of a padding pair: w = dw = 0
+#pragma omp simd
+    for (int s = 0; s < n; ++s) {
+      const std::int32_t j = index[s];
+      this->j[s] = j;
+      double r2 = 0.0;
+      for (int k = 0; k < D; ++k) {
+        // Domain::separation, branch-free: the same value bit for bit.
+        double d = xi[k] - position[D * j + k];
+        d = d > half[k] ? d - length[k] : (d < -half[k] ? d + length[k] : d);
+        dx[k][s] = d;
+        r2 += d * d;
+      }
+      const double rs = std::sqrt(r2);
+      r[s] = rs;
+      // 1/r, or 0 for coincident particles, with no division under a
+      // branch (which would keep the loop from vectorising).
+      r_inv[s] = (rs > 0.0 ? 1.0 : 0.0) / (rs > 0.0 ? rs : 1.0);
+      qi[s] = rs * hi_inv;
+      qj[s] = rs * h_inv[j];
+    }
+    for (int s = n; s < padded; ++s) {
+      j[s] = static_cast<std::int32_t>(i);
+      for (int k = 0; k < D; ++k) dx[k][s] = 0.0;
+      r[s] = r_inv[s] = 0.0;
+      qi[s] = qj[s] = beyond;
+    }
+    kernel.dw_dq_batch(qi, dwi, padded);
+    if (with_hj) kernel.dw_dq_batch(qj, dwj, padded);
+  }
+};
+
 // One neighbour loop with the pressure term and the given pair terms (one
 // per effect, in the effect list's order; NoPairTerm for an effect that is
-// off) compiled in.
+// off) compiled in. The geometry and the kernel come from NeighbourBatch;
+// the pair terms are summed in fixed lanes (lanes.hpp).
 template <int D, class... Terms>
 void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                 const NeighbourList& list, double signal_beta, const ActiveSet& active,
@@ -30,54 +93,149 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   for (Eigen::Index i = 0; i < n; ++i) g[i] = kernel.normalisation() * std::pow(h_inv[i], D + 1);
   const ScalarArray A =
       p.pressure.cwiseQuotient(p.omega.cwiseProduct(p.density).cwiseProduct(p.density));
-#pragma omp parallel for schedule(dynamic, 64)
-  for (Eigen::Index k = 0; k < rows; ++k) {
-    const Eigen::Index i = active.index(k);  // row k of the list
-    const Vec<D> xi = p.position.col(i);
-    const Vec<D> vi = p.velocity.col(i);
-    const double hi_inv = h_inv[i];
-    const double gi = g[i];
-    const double rhoi = p.density[i];
-    const double Ai = A[i];
-    const double ci = p.sound_speed[i];
-    const double ui = p.internal_energy[i];
-    const double Pi = p.pressure[i];
-    std::tuple<Terms...> local(terms...);
-    std::apply([&](auto&... term) { (term.begin(i), ...); }, local);
-    Vec<D> acc = Vec<D>::Zero();
-    double du = 0.0;
-    double vsig_max = ci;
-    for (std::int64_t s = list.offset[k]; s < list.offset[k + 1]; ++s) {
-      const std::int32_t j = list.index[s];
-      const Vec<D> dx = domain.separation(xi, p.position.col(j));
-      const double r = dx.norm();
-      const double r_inv = r > 0.0 ? 1.0 / r : 0.0;
-      // (dW/dr)/r at h_i and at h_j: ∇_i W = F dx.
-      const double Fi = gi * kernel.dw_dq(r * hi_inv) * r_inv;
-      const double Fj = g[j] * kernel.dw_dq(r * h_inv[j]) * r_inv;
-      const double mj = p.mass[j];
-      const Vec<D> vij = vi - p.velocity.col(j);
-      const double vdotr = vij.dot(dx);
-      const double cj = p.sound_speed[j];
-      // Pressure pair term and the matching energy term.
-      acc -= (mj * (Ai * Fi + A[j] * Fj)) * dx;
-      du += mj * Ai * Fi * vdotr;
-      const double w = vdotr * r_inv;
-      const double approach = w < 0.0 ? -w : 0.0;
-      vsig_max = std::max(vsig_max, 0.5 * (ci + cj) + approach_factor * approach);
-      const Pair<D> pair{j,     dx,
-                         r,     Fi,
-                         Fj,    mj,
-                         rhoi,  p.density[j],
-                         ci,    cj,
-                         ui,    p.internal_energy[j],
-                         Pi,    p.pressure[j],
-                         vdotr, approach};
-      std::apply([&](const auto&... term) { (term.add(pair, acc, du), ...); }, local);
+  const double* velocity = p.velocity.data();
+#pragma omp parallel
+  {
+    NeighbourBatch<D> batch;
+#pragma omp for schedule(dynamic, 64)
+    for (Eigen::Index k = 0; k < rows; ++k) {
+      const Eigen::Index i = active.index(k);  // row k of the list
+      const Vec<D> vi = p.velocity.col(i);
+      const double gi = g[i];
+      const double rhoi = p.density[i];
+      const double Ai = A[i];
+      const double ci = p.sound_speed[i];
+      const double ui = p.internal_energy[i];
+      const double Pi = p.pressure[i];
+      std::tuple<Terms...> local(terms...);
+      std::apply([&](auto&... term) { (term.begin(i), ...); }, local);
+      std::array<Lanes, D> acc{};
+      Lanes du{}, vsig;
+      vsig.fill(ci);
+      const std::int64_t row_begin = list.offset[k], row_end = list.offset[k + 1];
+      for (std::int64_t start = row_begin; start < row_end; start += NeighbourBatch<D>::kSize) {
+        const int len =
+            static_cast<int>(std::min<std::int64_t>(NeighbourBatch<D>::kSize, row_end - start));
+        batch.fill(domain, p.position.data(), h_inv.data(), i, h_inv[i], list.index.data() + start,
+                   len, kernel);
+        for (int base = 0; base < batch.padded; base += kLanes) {
+#pragma omp simd
+          for (int l = 0; l < kLanes; ++l) {
+            const int s = base + l;
+            // A padding pair: j = i, dw = 0 and dx = 0, so every term is zero.
+            const std::int32_t j = batch.j[s];
+            const double r = batch.r[s], r_inv = batch.r_inv[s];
+            // (dW/dr)/r at h_i and at h_j: ∇_i W = F dx.
+            const double Fi = gi * batch.dwi[s] * r_inv;
+            const double Fj = g[j] * batch.dwj[s] * r_inv;
+            const double mj = p.mass[j];
+            double vdotr = 0.0;
+            for (int d = 0; d < D; ++d) vdotr += (vi[d] - velocity[D * j + d]) * batch.dx[d][s];
+            const double cj = p.sound_speed[j];
+            // Pressure pair term and the matching energy term.
+            double along = mj * (Ai * Fi + A[j] * Fj);
+            double e = mj * Ai * Fi * vdotr;
+            const double w = vdotr * r_inv;
+            const double approach = w < 0.0 ? -w : 0.0;
+            const double v = 0.5 * (ci + cj) + approach_factor * approach;
+            vsig[l] = v > vsig[l] ? v : vsig[l];
+            const Pair pair{j,
+                            r,
+                            Fi,
+                            Fj,
+                            mj,
+                            rhoi,
+                            p.density[j],
+                            ci,
+                            cj,
+                            ui,
+                            p.internal_energy[j],
+                            Pi,
+                            p.pressure[j],
+                            vdotr,
+                            approach};
+            std::apply([&](const auto&... term) { (term.add(pair, along, e), ...); }, local);
+            for (int d = 0; d < D; ++d) acc[d][l] -= along * batch.dx[d][s];
+            du[l] += e;
+          }
+        }
+      }
+      for (int d = 0; d < D; ++d) p.acceleration(d, i) = sum_lanes(acc[d]);
+      p.du_dt[i] = sum_lanes(du);
+      p.signal_velocity[i] = max_lanes(vsig);
     }
-    p.acceleration.col(i) = acc;
-    p.du_dt[i] = du;
-    p.signal_velocity[i] = vsig_max;
+  }
+}
+
+// ∇·v, |∇×v| and, when asked, Σ m F v_ij dxᵀ (for the shear S) and ∇²u,
+// summed in fixed lanes over NeighbourBatch geometry.
+template <int D, bool Limiter, bool Laplacian>
+void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
+                   const NeighbourList& list, const ActiveSet& rows, ScalarArray& shear_squared) {
+  const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
+  const double* velocity = p.velocity.data();
+#pragma omp parallel
+  {
+    NeighbourBatch<D> batch;
+#pragma omp for schedule(dynamic, 64)
+    for (Eigen::Index k = 0; k < rows.size(); ++k) {
+      const Eigen::Index i = rows.index(k);  // row k of the list
+      const Vec<D> vi = p.velocity.col(i);
+      const double hi_inv = h_inv[i];
+      const double gi = kernel.normalisation() * std::pow(hi_inv, D + 1);
+      const double ui = p.internal_energy[i];
+      Lanes div{}, laplacian{};
+      std::array<Lanes, 3> curl{};
+      std::array<Lanes, D * D> gradient{};  // Σ m F (v_ij)_a dx_b, a-major
+      const std::int64_t row_begin = list.offset[k], row_end = list.offset[k + 1];
+      for (std::int64_t start = row_begin; start < row_end; start += NeighbourBatch<D>::kSize) {
+        const int len =
+            static_cast<int>(std::min<std::int64_t>(NeighbourBatch<D>::kSize, row_end - start));
+        batch.fill(domain, p.position.data(), h_inv.data(), i, hi_inv, list.index.data() + start,
+                   len, kernel, false);
+        for (int base = 0; base < batch.padded; base += kLanes) {
+#pragma omp simd
+          for (int l = 0; l < kLanes; ++l) {
+            const int s = base + l;
+            const std::int32_t j = batch.j[s];  // padding: j = i, F = 0
+            const double mF = p.mass[j] * (gi * batch.dwi[s] * batch.r_inv[s]);
+            double v[3] = {0.0, 0.0, 0.0}, x[3] = {0.0, 0.0, 0.0};
+            for (int d = 0; d < D; ++d) {
+              v[d] = vi[d] - velocity[D * j + d];
+              x[d] = batch.dx[d][s];
+            }
+            double vdotr = 0.0;
+            for (int d = 0; d < D; ++d) vdotr += v[d] * x[d];
+            div[l] += mF * vdotr;
+            if constexpr (D >= 2) {
+              curl[0][l] += mF * (v[1] * x[2] - v[2] * x[1]);
+              curl[1][l] += mF * (v[2] * x[0] - v[0] * x[2]);
+              curl[2][l] += mF * (v[0] * x[1] - v[1] * x[0]);
+            }
+            if constexpr (Limiter)
+              for (int a = 0; a < D; ++a)
+                for (int b = 0; b < D; ++b) gradient[a * D + b][l] += mF * v[a] * x[b];
+            // Brookshaw (1985): ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij.
+            if constexpr (Laplacian)
+              laplacian[l] += mF / p.density[j] * (ui - p.internal_energy[j]);
+          }
+        }
+      }
+      const double norm = 1.0 / (p.omega[i] * p.density[i]);
+      p.velocity_divergence[i] = -norm * sum_lanes(div);
+      const Eigen::Vector3d c(sum_lanes(curl[0]), sum_lanes(curl[1]), sum_lanes(curl[2]));
+      p.velocity_curl[i] = norm * c.norm();
+      if constexpr (Limiter) {
+        // Traceless symmetric part of ∂v_a/∂x_b = -norm Σ m F (v_ij)_a dx_b.
+        Eigen::Matrix<double, D, D> V;
+        for (int a = 0; a < D; ++a)
+          for (int b = 0; b < D; ++b) V(a, b) = -norm * sum_lanes(gradient[a * D + b]);
+        Eigen::Matrix<double, D, D> S = 0.5 * (V + V.transpose());
+        S.diagonal().array() -= V.trace() / D;
+        shear_squared[i] = S.squaredNorm();
+      }
+      if constexpr (Laplacian) p.energy_laplacian[i] = 2.0 * sum_lanes(laplacian);
+    }
   }
 }
 
@@ -112,46 +270,21 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
   ScalarArray shear_squared;
   if (request.cullen_dehnen_limiter) shear_squared.resize(n);
   if (request.energy_laplacian) p.energy_laplacian.resize(n);
-#pragma omp parallel for schedule(dynamic, 64)
-  for (Eigen::Index k = 0; k < rows.size(); ++k) {
-    const Eigen::Index i = rows.index(k);  // row k of the list
-    const Vec<D> xi = p.position.col(i);
-    const Vec<D> vi = p.velocity.col(i);
-    const double hi_inv = 1.0 / p.smoothing_length[i];
-    const double ui = p.internal_energy[i];
-    double div = 0.0, laplacian = 0.0;
-    Eigen::Vector3d curl = Eigen::Vector3d::Zero();
-    Eigen::Matrix<double, D, D> gradient = Eigen::Matrix<double, D, D>::Zero();  // Σ m F v_ij dxᵀ
-    for (std::int64_t s = list.offset[k]; s < list.offset[k + 1]; ++s) {
-      const std::int32_t j = list.index[s];
-      const Vec<D> dx = domain.separation(xi, p.position.col(j));
-      const double F = kernel.gradient_factor(dx.norm(), hi_inv);
-      const Vec<D> vij = vi - p.velocity.col(j);
-      div += p.mass[j] * F * vij.dot(dx);
-      if constexpr (D >= 2) {
-        Eigen::Vector3d a = Eigen::Vector3d::Zero(), b = Eigen::Vector3d::Zero();
-        a.head<D>() = vij;
-        b.head<D>() = dx;
-        curl += p.mass[j] * F * a.cross(b);
-      }
-      if (request.cullen_dehnen_limiter)
-        gradient.noalias() += (p.mass[j] * F) * vij * dx.transpose();
-      // Brookshaw (1985): ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij.
-      if (request.energy_laplacian)
-        laplacian += p.mass[j] / p.density[j] * (ui - p.internal_energy[j]) * F;
-    }
-    const double norm = 1.0 / (p.omega[i] * p.density[i]);
-    p.velocity_divergence[i] = -norm * div;
-    p.velocity_curl[i] = norm * curl.norm();
-    if (request.cullen_dehnen_limiter) {
-      // Traceless symmetric part of ∂v_a/∂x_b = -norm Σ m F (v_ij)_a dx_b.
-      const Eigen::Matrix<double, D, D> V = -norm * gradient;
-      Eigen::Matrix<double, D, D> S = 0.5 * (V + V.transpose());
-      S.diagonal().array() -= V.trace() / D;
-      shear_squared[i] = S.squaredNorm();
-    }
-    if (request.energy_laplacian) p.energy_laplacian[i] = 2.0 * laplacian;
-  }
+  // One instantiation per choice of the optional sums: no branch in the lanes.
+  auto run = [&](auto limiter, auto laplacian) {
+    gradient_loop<D, decltype(limiter)::value, decltype(laplacian)::value>(p, domain, kernel, list,
+                                                                           rows, shear_squared);
+  };
+  using Yes = std::true_type;
+  using No = std::false_type;
+  if (request.cullen_dehnen_limiter && request.energy_laplacian)
+    run(Yes{}, Yes{});
+  else if (request.cullen_dehnen_limiter)
+    run(Yes{}, No{});
+  else if (request.energy_laplacian)
+    run(No{}, Yes{});
+  else
+    run(No{}, No{});
   if (!request.cullen_dehnen_limiter) return;
   // Cullen & Dehnen (2010) eq. 18: ξ_i = |2(1-R_i)⁴ ∇·v_i|² / (|2(1-R_i)⁴ ∇·v_i|² + S_i:S_i),
   // R_i = Σ_j sign(∇·v_j) m_j W_ij / ρ_i (self included): near 1 where all

@@ -5,6 +5,7 @@
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace sph {
 
@@ -172,6 +173,40 @@ double Kernel::evaluate_left(double q, const std::vector<Coefficients>& pieces) 
   int piece = 0;
   while (q > knots_[piece + 1]) ++piece;
   return horner(pieces[piece], knots_[piece + 1] - q);
+}
+
+namespace {
+
+// One piece on [lo, hi), Horner in t = hi - q at a fixed degree: one loop
+// over the lanes, which the compiler vectorises.
+template <int Degree>
+void select_piece(const double* c, double lo, double hi, const double* q, double* out, int n) {
+#pragma omp simd
+  for (int s = 0; s < n; ++s) {
+    const double t = hi - q[s];
+    double sum = c[Degree];
+    for (int k = Degree - 1; k >= 0; --k) sum = sum * t + c[k];
+    out[s] = (q[s] >= lo && q[s] < hi) ? sum : out[s];
+  }
+}
+
+template <int... Degrees>
+void select_piece_of_degree(int degree, std::integer_sequence<int, Degrees...>, const double* c,
+                            double lo, double hi, const double* q, double* out, int n) {
+  ((degree == Degrees ? select_piece<Degrees>(c, lo, hi, q, out, n) : void()), ...);
+}
+
+}  // namespace
+
+void Kernel::evaluate_batch(const std::vector<Coefficients>& pieces, const double* q, double* out,
+                            int n) const {
+#pragma omp simd
+  for (int s = 0; s < n; ++s) out[s] = 0.0;  // q >= H, and the zero piece
+  const int count = static_cast<int>(knots_.size()) - 1;
+  for (int piece = 0; piece < count; ++piece)
+    select_piece_of_degree(degree_, std::make_integer_sequence<int, kMaxCoefficients>{},
+                           pieces[piece].data(), piece == 0 ? 0.0 : knots_[piece],
+                           knots_[piece + 1], q, out, n);
 }
 
 double Kernel::neighbour_number(double eta) const {

@@ -115,6 +115,15 @@ class Kernel {
     return sigma_ * pow_dim(h_inv) * h_inv * horner(dw_[piece], piece_end_[piece] - q) / r;
   }
 
+  // Batch forms for the pair loops, over n <= kBatch values of q >= 0:
+  // w[s] = w(q[s]) and dw[s] = dw/dq(q[s]), the same values as w() and
+  // dw_dq() bit for bit, in loops the compiler vectorises: every piece is
+  // evaluated for every q and the one q falls in is kept (a select, where a
+  // table lookup per lane would be a gather).
+  static constexpr int kBatch = 64;
+  void w_batch(const double* q, double* w, int n) const { evaluate_batch(w_, q, w, n); }
+  void dw_dq_batch(const double* q, double* dw, int n) const { evaluate_batch(dw_, q, dw, n); }
+
   template <int D>
   Eigen::Matrix<double, D, 1> gradient(const Eigen::Matrix<double, D, 1>& r_ab, double h) const {
     return gradient_factor(r_ab.norm(), 1.0 / h) * r_ab;
@@ -144,6 +153,8 @@ class Kernel {
     return horner(pieces[piece], piece_end_[piece] - q);
   }
   double evaluate_left(double q, const std::vector<Coefficients>& pieces) const;
+  void evaluate_batch(const std::vector<Coefficients>& pieces, const double* q, double* out,
+                      int n) const;
   double pow_dim(double h) const {
     return dimension_ == 1 ? h : (dimension_ == 2 ? h * h : h * h * h);
   }

@@ -51,20 +51,33 @@ class CellList {
     for_each_candidate(x, cell_size_, visit);
   }
 
-  // Calls visit(j) — or visit(j, x_j) with a pointer to a cell-ordered copy
-  // of j's position, which streams through memory — for every particle j in
-  // the cells that can hold a point within `radius` of x: as many cells per axis as the radius
-  // needs, so a particle with a large h searches further instead of every particle paying for the
-  // largest h. Each cell is visited once (with few cells on a periodic axis, offsets that wrap to
-  // the same cell are merged).
+  // Calls visit(j) for every particle j in the cells that can hold a point within `radius` of x:
+  // as many cells per axis as the radius needs, so a particle with a large h searches further
+  // instead of every particle paying for the largest h. Each cell is visited once (with few cells
+  // on a periodic axis, offsets that wrap to the same cell are merged).
   template <class Visit>
   void for_each_candidate(const Vec<D>& x, double radius, Visit&& visit) const {
+    for_each_range(x, radius, [&](std::int64_t a, std::int64_t b) {
+      for (std::int64_t s = a; s < b; ++s) visit(sorted_[s]);
+    });
+  }
+
+  // The same cells as runs of the cell order: visit(a, b) for each run
+  // [a, b) of consecutive cells, whose particles are order()[a..b) with
+  // coordinates sorted_coordinate(k)[a..b). A loop over a run streams
+  // through memory and vectorises. Rows of cells (along axis 0) that lie
+  // wholly beyond `radius` of x are skipped, and each row is trimmed to the
+  // cells the sphere reaches: about 40% fewer candidates than the full
+  // (2 reach + 1)^D block in 3D.
+  template <class Visit>
+  void for_each_range(const Vec<D>& x, double radius, Visit&& visit) const {
     std::array<int, D> first, count;
+    std::array<bool, D> whole;  // a periodic axis searched end to end: no pruning along it
     for (int k = 0; k < D; ++k) {
       const int centre = cell_coordinate(x[k], k);
-      const int reach =
-          std::max(1, static_cast<int>(std::ceil(radius * inverse_width_[k] * (1.0 - 1e-12))));
-      if (periodic_[k] && 2 * reach + 1 >= cells_[k]) {
+      const int reach = reach_in_cells(radius, k);
+      whole[k] = periodic_[k] && 2 * reach + 1 >= cells_[k];
+      if (whole[k]) {
         first[k] = 0;
         count[k] = cells_[k];
       } else if (periodic_[k]) {
@@ -75,35 +88,45 @@ class CellList {
         count[k] = std::min(cells_[k] - 1, centre + reach) - first[k] + 1;
       }
     }
-    // Axis 0 is contiguous in the cell numbering: its cells are visited as
-    // one range of the sorted particles (two when it wraps).
+    const double radius2 = radius * radius;
     std::array<int, D> pick{};
     while (true) {
       std::int64_t row = 0;
+      double gap2 = 0.0;  // squared distance from x to the row, over axes 1..D-1
       for (int k = D - 1; k >= 1; --k) {
-        int c = first[k] + pick[k];
+        const int unwrapped = first[k] + pick[k];
+        if (!whole[k]) {
+          const double gap = distance_to_cell(x[k], unwrapped, k);
+          gap2 += gap * gap;
+        }
+        int c = unwrapped;
         if (c < 0) c += cells_[k];
         if (c >= cells_[k]) c -= cells_[k];
         row = row * cells_[k] + c;
       }
-      row *= cells_[0];
-      const int lo = first[0], hi = first[0] + count[0];  // [lo, hi)
-      auto visit_range = [&](int a, int b) {
-        for (std::int64_t s = start_[row + a]; s < start_[row + b]; ++s) {
-          if constexpr (std::is_invocable_v<Visit, std::int32_t, const double*>)
-            visit(sorted_[s], sorted_position_.data() + D * s);  // contiguous copy
-          else
-            visit(sorted_[s]);
+      if (gap2 < radius2 || D == 1) {
+        row *= cells_[0];
+        int lo = first[0], hi = first[0] + count[0];  // [lo, hi)
+        if (!whole[0]) {
+          // The cells along axis 0 within the sphere's chord at this row.
+          const double half_chord = std::sqrt(std::max(0.0, radius2 - gap2));
+          const int centre = cell_coordinate(x[0], 0);
+          const int chord_reach = reach_in_cells(half_chord, 0);
+          lo = std::max(lo, centre - chord_reach);
+          hi = std::min(hi, centre + chord_reach + 1);
         }
-      };
-      if (lo < 0) {
-        visit_range(lo + cells_[0], cells_[0]);
-        visit_range(0, hi);
-      } else if (hi > cells_[0]) {
-        visit_range(lo, cells_[0]);
-        visit_range(0, hi - cells_[0]);
-      } else {
-        visit_range(lo, hi);
+        auto visit_cells = [&](int a, int b) {
+          if (start_[row + a] < start_[row + b]) visit(start_[row + a], start_[row + b]);
+        };
+        if (lo < 0) {
+          visit_cells(lo + cells_[0], cells_[0]);
+          visit_cells(0, hi);
+        } else if (hi > cells_[0]) {
+          visit_cells(lo, cells_[0]);
+          visit_cells(0, hi - cells_[0]);
+        } else {
+          visit_cells(lo, hi);
+        }
       }
       int k = 1;
       while (k < D && ++pick[k] == count[k]) pick[k++] = 0;
@@ -111,11 +134,31 @@ class CellList {
     }
   }
 
+  // Axis k of the particles' positions, in cell order (a copy made by build).
+  const double* sorted_coordinate(int k) const { return sorted_position_.data() + k * size_; }
+
   // Particle indices in cell order: iterating particles in this order keeps
   // neighbouring particles close in cache.
   const std::vector<std::int32_t>& order() const { return sorted_; }
 
  private:
+  // Cells either side of a point's own cell that a radius can reach.
+  int reach_in_cells(double radius, int axis) const {
+    return std::max(1, static_cast<int>(std::ceil(radius * inverse_width_[axis] * (1.0 - 1e-12))));
+  }
+  // A lower bound on the distance along `axis` from x to the cell at
+  // (unwrapped) coordinate c: zero for x's own cell, and for the edge cells
+  // of an open axis outwards (they hold any particle clamped into them).
+  double distance_to_cell(double x, int c, int axis) const {
+    const double width = 1.0 / inverse_width_[axis];
+    const double from_lower =
+        (x - lower_[axis]) - c * width;  // x relative to the cell's lower face
+    double gap = 0.0;
+    if (from_lower < 0.0 && !(c == cells_[axis] - 1 && !periodic_[axis])) gap = -from_lower;
+    if (from_lower > width && !(c == 0 && !periodic_[axis])) gap = from_lower - width;
+    // Rounding: never claim more than the true distance.
+    return std::max(0.0, gap * (1.0 - 1e-12) - 1e-12 * width);
+  }
   int cell_coordinate(double x, int axis) const {
     int c = static_cast<int>(std::floor((x - lower_[axis]) * inverse_width_[axis]));
     return std::clamp(c, 0, cells_[axis] - 1);
@@ -130,7 +173,8 @@ class CellList {
   double radius_limit_ = 0.0;
   std::vector<std::int64_t> start_;
   std::vector<std::int32_t> sorted_;
-  std::vector<double> sorted_position_;  // D per particle, in cell order
+  std::vector<double> sorted_position_;  // axis by axis, each in cell order
+  std::int64_t size_ = 0;
   std::vector<std::int64_t> cell_of_;
 };
 

@@ -1,7 +1,9 @@
 // The force pass: conservation by construction (antisymmetric pair terms),
 // a uniform gas at rest stays at rest, and effects compute only when named.
 #include <gtest/gtest.h>
+#include <omp.h>
 
+#include <Eigen/Geometry>
 #include <random>
 
 #include "sph/hydro.hpp"
@@ -218,3 +220,147 @@ TEST(HydroEffects, ViscosityHeatsAConvergingFlowAndConductivityCoolsHotSpots) {
 }
 
 }  // namespace
+
+// The pair loops (batched geometry, kernel in batches, sums in lanes) against
+// the equations summed directly over every pair of particles with the
+// kernel's pointwise functions: pressure, constant-α viscosity and constant
+// conductivity, ∇·v and |∇×v|. eta = 2 gives about 270 neighbours in 3D, so
+// every row spans several batches. The two differ only in the order of the
+// sums: to 1e-12 of the sum of the terms' magnitudes.
+template <int D>
+void check_against_direct_sum(int per_axis, double eta) {
+  Domain<D> domain;
+  Particles<D> p = disordered_gas<D>(per_axis, domain, 21 + D);
+  const Kernel kernel = Kernel::from_name("cubic_spline", D);
+  EffectSettings effects;
+  effects.viscosity = ViscositySettings{};
+  effects.viscosity->balsara = true;  // asks for ∇·v and |∇×v|
+  effects.viscosity->alpha = 0.8;
+  effects.conductivity = ConductivitySettings{};
+  DensitySettings density;
+  density.eta = eta;
+  RightHandSide<D> rhs(domain, kernel, density, EquationOfState{}, effects);
+  rhs.evaluate(p);
+  const Eigen::Index n = p.size();
+  ASSERT_GT(rhs.neighbours().total(), 2 * Kernel::kBatch * n / 2) << "rows must span batches";
+  // The Balsara-limited α per particle, as the effect hands it to the loop.
+  EffectSet<D> set(effects);
+  const auto terms = set.pair_terms(p);
+  const auto& alpha_term = std::get<ViscosityPairTerm>(std::get<0>(terms));
+  const double beta = effects.viscosity->beta, alpha_u = effects.conductivity->alpha_u;
+  const double H = kernel.support();
+  double worst_acc = 0.0, worst_du = 0.0, worst_div = 0.0, worst_curl = 0.0, worst_vsig = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double hi = p.smoothing_length[i];
+    const double Ai = p.pressure[i] / (p.omega[i] * p.density[i] * p.density[i]);
+    Vec<D> acc = Vec<D>::Zero(), acc_scale = Vec<D>::Zero();
+    double du = 0, du_scale = 0, div = 0, div_scale = 0, vsig = p.sound_speed[i];
+    Eigen::Vector3d curl = Eigen::Vector3d::Zero();
+    double curl_scale = 0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const Vec<D> dx = domain.separation(p.position.col(i), p.position.col(j));
+      const double r = dx.norm(), hj = p.smoothing_length[j];
+      if (r >= H * std::max(hi, hj)) continue;
+      const double Fi = kernel.dW_dr(r, hi) / r, Fj = kernel.dW_dr(r, hj) / r;
+      const double Aj = p.pressure[j] / (p.omega[j] * p.density[j] * p.density[j]);
+      const double mj = p.mass[j];
+      const Vec<D> vij = p.velocity.col(i) - p.velocity.col(j);
+      const double vdotr = vij.dot(dx);
+      const double approach = std::max(-vdotr / r, 0.0);
+      const double F_mean = 0.5 * (Fi + Fj), rho_mean = 0.5 * (p.density[i] + p.density[j]);
+      const double alpha_ij = 0.5 * (alpha_term.alpha[i] + alpha_term.alpha[j]);
+      const double Pi_ij = alpha_ij * 0.5 *
+                           (p.sound_speed[i] + p.sound_speed[j] + beta * approach) * approach /
+                           rho_mean;
+      const double vsig_u = std::sqrt(std::abs(p.pressure[i] - p.pressure[j]) / rho_mean);
+      const Vec<D> a = -mj * (Ai * Fi + Aj * Fj + Pi_ij * F_mean) * dx;
+      const double e = mj * Ai * Fi * vdotr + 0.5 * mj * Pi_ij * F_mean * vdotr +
+                       mj * alpha_u * vsig_u * (p.internal_energy[i] - p.internal_energy[j]) /
+                           rho_mean * F_mean * r;
+      acc += a;
+      acc_scale += a.cwiseAbs();
+      du += e;
+      du_scale += std::abs(e);
+      vsig = std::max(vsig, 0.5 * (p.sound_speed[i] + p.sound_speed[j]) + 2.0 * approach);
+      if (r < H * hi) {  // the gradient estimates gather at h_i
+        div += mj * Fi * vdotr;
+        div_scale += std::abs(mj * Fi * vdotr);
+        Eigen::Vector3d va = Eigen::Vector3d::Zero(), xa = Eigen::Vector3d::Zero();
+        va.head<D>() = vij;
+        xa.head<D>() = dx;
+        curl += mj * Fi * va.cross(xa);
+        curl_scale += std::abs(mj * Fi) * va.norm() * xa.norm();
+      }
+    }
+    const double norm = 1.0 / (p.omega[i] * p.density[i]);
+    for (int k = 0; k < D; ++k)
+      worst_acc = std::max(worst_acc, std::abs(p.acceleration(k, i) - acc[k]) / acc_scale[k]);
+    worst_du = std::max(worst_du, std::abs(p.du_dt[i] - du) / du_scale);
+    worst_div =
+        std::max(worst_div, std::abs(p.velocity_divergence[i] + norm * div) / (norm * div_scale));
+    if constexpr (D >= 2)
+      worst_curl = std::max(
+          worst_curl, std::abs(p.velocity_curl[i] - norm * curl.norm()) / (norm * curl_scale));
+    worst_vsig = std::max(worst_vsig, std::abs(p.signal_velocity[i] - vsig) / vsig);
+  }
+  EXPECT_LT(worst_acc, 1e-12) << D << "D acceleration";
+  EXPECT_LT(worst_du, 1e-12) << D << "D du/dt";
+  EXPECT_LT(worst_div, 1e-12) << D << "D div v";
+  EXPECT_LT(worst_curl, 1e-12) << D << "D curl v";
+  EXPECT_LT(worst_vsig, 1e-14) << D << "D signal velocity";
+}
+
+TEST(HydroReference, PairLoopsMatchADirectSumOverAllPairs1D) {
+  check_against_direct_sum<1>(400, 40.0);
+}
+TEST(HydroReference, PairLoopsMatchADirectSumOverAllPairs2D) {
+  check_against_direct_sum<2>(40, 6.0);
+}
+TEST(HydroReference, PairLoopsMatchADirectSumOverAllPairs3D) {
+  check_against_direct_sum<3>(12, 2.0);
+}
+
+// Every pair loop, with every switch on, gives the same bits on one and on
+// two threads: each particle's sums are made by one thread in a fixed order.
+template <int D>
+void check_thread_independence(int per_axis) {
+  Domain<D> domain;
+  const Particles<D> start = disordered_gas<D>(per_axis, domain, 5 + D);
+  EffectSettings effects;
+  effects.viscosity = ViscositySettings{};
+  effects.viscosity->switch_kind = ViscositySwitch::cullen_dehnen;
+  effects.conductivity = ConductivitySettings{};
+  effects.conductivity->switch_kind = ConductivitySwitch::price_2008;
+  auto evaluate = [&](int threads, bool active) {
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(threads);
+    Particles<D> p = start;
+    RightHandSide<D> rhs(domain, Kernel::from_name("cubic_spline", D), DensitySettings{},
+                         EquationOfState{}, effects);
+    rhs.evaluate(p);
+    if (active) {
+      std::vector<std::int32_t> list;
+      for (Eigen::Index i = 0; i < p.size(); i += 3) list.push_back(static_cast<std::int32_t>(i));
+      rhs.evaluate_active(p, list);
+    }
+    omp_set_num_threads(before);
+    return p;
+  };
+  for (bool active : {false, true}) {
+    const Particles<D> one = evaluate(1, active), two = evaluate(2, active);
+    EXPECT_TRUE(one.acceleration == two.acceleration) << D << "D, active " << active;
+    EXPECT_TRUE(one.du_dt.matrix() == two.du_dt.matrix()) << D << "D";
+    EXPECT_TRUE(one.signal_velocity.matrix() == two.signal_velocity.matrix()) << D << "D";
+    EXPECT_TRUE(one.density.matrix() == two.density.matrix()) << D << "D";
+    EXPECT_TRUE(one.velocity_divergence.matrix() == two.velocity_divergence.matrix()) << D << "D";
+    EXPECT_TRUE(one.velocity_curl.matrix() == two.velocity_curl.matrix()) << D << "D";
+    EXPECT_TRUE(one.viscosity_limiter.matrix() == two.viscosity_limiter.matrix()) << D << "D";
+    EXPECT_TRUE(one.energy_laplacian.matrix() == two.energy_laplacian.matrix()) << D << "D";
+  }
+}
+
+TEST(HydroThreads, EveryPairLoopGivesTheSameBitsOnOneAndTwoThreads) {
+  check_thread_independence<2>(48);
+  check_thread_independence<3>(16);
+}

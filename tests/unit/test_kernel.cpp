@@ -258,6 +258,35 @@ TEST_P(KernelShape, MatchesFactoredDefinition) {
   EXPECT_NEAR(w0, static_cast<double>(reference_w(GetParam().name, dim(), 0.0L)), 1e-14 * w0);
 }
 
+// The pair loops evaluate the kernel in batches (every piece for every q,
+// keeping the one q falls in): they must see exactly the pointwise values,
+// at the knots, at 0, at H and beyond it included.
+TEST_P(KernelShape, BatchFormsMatchPointwiseBitForBit) {
+  std::vector<double> q = dense_samples(kernel_);
+  for (double knot : kernel_.knots()) {
+    q.push_back(knot);
+    q.push_back(std::nextafter(knot, 0.0));
+    q.push_back(std::nextafter(knot, 10.0));
+  }
+  q.push_back(1.5 * kernel_.support());
+  constexpr int kBatch = Kernel::kBatch;
+  std::vector<double> w(kBatch), dw(kBatch);
+  int mismatches = 0;
+  double first_bad = -1.0;
+  for (std::size_t start = 0; start < q.size(); start += kBatch) {
+    const int n = static_cast<int>(std::min<std::size_t>(kBatch, q.size() - start));
+    kernel_.w_batch(q.data() + start, w.data(), n);
+    kernel_.dw_dq_batch(q.data() + start, dw.data(), n);
+    for (int s = 0; s < n; ++s) {
+      const double qs = q[start + s];
+      if (w[s] != kernel_.w(qs) || dw[s] != kernel_.dw_dq(qs)) {
+        if (mismatches++ == 0) first_bad = qs;
+      }
+    }
+  }
+  EXPECT_EQ(mismatches, 0) << "first at q = " << first_bad;
+}
+
 TEST_P(KernelShape, PositiveOnSupport) {
   // w > 0 wherever the exact w is above round-off; below that (the last few
   // per cent of the Wendland C6 support) |w| must still be round-off small.

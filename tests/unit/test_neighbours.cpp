@@ -422,6 +422,40 @@ TEST(NeighbourEdges, OpenBoxEdges1D) {
 // ---------------------------------------------------------------------------
 // Degenerate sizes.
 
+// The radius search skips rows of cells wholly beyond the radius and trims
+// each row to the sphere's chord. Exact case: one particle at the centre of
+// each cell, cells of side w, radius just under 2w (two cells' reach, a
+// 5x5x5 block of 125 cells). Seen from a cell's centre, a row at offsets
+// (2, 2) across the axis is (1.5w)² + (1.5w)² = 4.5w² > (2w)² away:
+// skipped; every other row's chord still needs 5 cells. So 21 rows x 5 =
+// 105 candidates, where the unpruned block has 125.
+TEST(NeighbourPruning, RowsBeyondTheRadiusAreSkipped) {
+  constexpr int kCells = 16;
+  const double w = 1.0 / kCells;
+  Domain<3> domain;
+  for (int k = 0; k < 3; ++k) domain.boundary[k] = Boundary::periodic;
+  VecArray<3> x(3, kCells * kCells * kCells);
+  Eigen::Index n = 0;
+  for (int a = 0; a < kCells; ++a)
+    for (int b = 0; b < kCells; ++b)
+      for (int c = 0; c < kCells; ++c)
+        x.col(n++) = Vec<3>((a + 0.5) * w, (b + 0.5) * w, (c + 0.5) * w);
+  CellList<3> cells;
+  cells.build(x, domain, w);
+  ASSERT_EQ(cells.cells_per_axis()[0], kCells);
+  const double radius = 2.0 * w * (1.0 - 1e-9);
+  for (Eigen::Index i : {Eigen::Index(0), Eigen::Index(1234), n - 1}) {
+    int visits = 0, inside = 0;
+    cells.for_each_candidate(x.col(i), radius, [&](std::int32_t j) {
+      ++visits;
+      if (domain.separation(x.col(i), x.col(j)).norm() < radius) ++inside;
+    });
+    EXPECT_EQ(visits, 105) << "particle " << i;
+    // Every lattice point closer than 2w, none lost: 1 + 6 + 12 + 8 = 27.
+    EXPECT_EQ(inside, 27) << "particle " << i;
+  }
+}
+
 TEST(NeighbourEmpty, NoParticles) {
   Domain<3> domain;
   const VecArray<3> x(3, 0);

@@ -37,8 +37,7 @@ struct ConductivitySettings {
 struct ConstantConductivityPairTerm {
   double alpha_u;
   void begin(Eigen::Index) {}
-  template <int D>
-  void add(const Pair<D>& q, Vec<D>&, double& du) const {
+  void add(const Pair& q, double&, double& du) const {
     const double F_mean = 0.5 * (q.Fi + q.Fj);
     const double rho_mean = 0.5 * (q.rhoi + q.rhoj);
     const double vsig_u = std::sqrt(std::abs(q.Pi - q.Pj) / rho_mean);
@@ -51,8 +50,7 @@ struct SwitchedConductivityPairTerm {
   const double* alpha_u;  // effective α_u per particle
   double alpha_u_i = 0.0;
   void begin(Eigen::Index i) { alpha_u_i = alpha_u[i]; }
-  template <int D>
-  void add(const Pair<D>& q, Vec<D>&, double& du) const {
+  void add(const Pair& q, double&, double& du) const {
     const double F_mean = 0.5 * (q.Fi + q.Fj);
     const double rho_mean = 0.5 * (q.rhoi + q.rhoj);
     const double vsig_u = std::sqrt(std::abs(q.Pi - q.Pj) / rho_mean);

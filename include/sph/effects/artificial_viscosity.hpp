@@ -49,14 +49,13 @@ struct ViscosityPairTerm {
   double alpha_i = 0.0;
 
   void begin(Eigen::Index i) { alpha_i = alpha[i]; }
-  template <int D>
-  void add(const Pair<D>& q, Vec<D>& acc, double& du) const {
+  void add(const Pair& q, double& along, double& du) const {
     const double F_mean = 0.5 * (q.Fi + q.Fj);
     const double rho_mean = 0.5 * (q.rhoi + q.rhoj);
     const double alpha_ij = 0.5 * (alpha_i + alpha[q.j]);
     const double vsig = 0.5 * (q.ci + q.cj + beta * q.approach);
     const double Pi_ij = alpha_ij * vsig * q.approach / rho_mean;  // = -α v_sig w / ρ̄
-    acc -= (q.mj * Pi_ij * F_mean) * q.dx;
+    along += q.mj * Pi_ij * F_mean;
     du += 0.5 * q.mj * Pi_ij * F_mean * q.vdotr;
   }
 };

@@ -17,7 +17,10 @@
 //   double potential_energy(const Particles<D>&) const   for energy accounting
 //
 // A pair term is a small value type: begin(i) loads what it needs of particle
-// i once, add(pair, acc, du) adds its share of one pair. The force loop is a
+// i once, add(pair, along, du) adds its share of one pair. Pair forces are
+// central: a term adds to `along`, and particle i's acceleration gains
+// -along dx; it adds its heating to du. (With no vector in its interface,
+// the force loop runs the terms in SIMD lanes.) The force loop is a
 // template over the pair-term types of the enabled effects (a fold, in the
 // order of the effect list), instantiated once per combination and chosen
 // once per pass by std::visit: an effect that is off is not in the loop.
@@ -40,11 +43,10 @@ struct GradientRequest {
 };
 
 // One pair i-j as the force loop sees it; every pair term reads from here.
-// F_i, F_j are (dW/dr)/r at h_i and at h_j, so ∇_i W(h_i) = F_i dx.
-template <int D>
+// F_i, F_j are (dW/dr)/r at h_i and at h_j, so ∇_i W(h_i) = F_i dx, with
+// dx = x_i - x_j (minimum image).
 struct Pair {
   std::int32_t j;
-  const Vec<D>& dx;  // x_i - x_j (minimum image)
   double r;
   double Fi, Fj;
   double mj;
@@ -59,8 +61,7 @@ struct Pair {
 // The pair term of an effect that has none: compiles away.
 struct NoPairTerm {
   void begin(Eigen::Index) {}
-  template <int D>
-  void add(const Pair<D>&, Vec<D>&, double&) const {}
+  void add(const Pair&, double&, double&) const {}
 };
 
 }  // namespace sph
