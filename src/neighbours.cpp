@@ -13,8 +13,29 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
   const Eigen::Index n = positions.cols();
   // Enough cells to make the search O(N), never so many that empty cells
   // dominate: at most about 2N + 3^D cells in all.
+  // The cap is on the total, not per axis: a long tube (a shock tube is
+  // 2 x 0.03 x 0.03) needs many cells along its length and few across, and
+  // a per-axis cap of (2N)^(1/D) made its cells dozens of spacings long.
   const double max_cells_total = 2.0 * static_cast<double>(n) + 27.0;
-  const double per_axis_cap = std::max(1.0, std::floor(std::pow(max_cells_total, 1.0 / D)));
+  std::array<int, D> wanted;
+  double wanted_total = 1.0;
+  for (int k = 0; k < D; ++k) {
+    const double length = domain.upper[k] - domain.lower[k];
+    const double fit = min_cell_size > 0.0 ? std::floor(length / min_cell_size) : 1.0;
+    wanted[k] = static_cast<int>(std::clamp(fit, 1.0, max_cells_total));
+    wanted_total *= wanted[k];
+  }
+  // Too many: shrink every axis by the same factor (never below one cell),
+  // again while the axes held at one cell leave the rest too many (each
+  // pass lowers the total).
+  while (wanted_total > max_cells_total) {
+    const double factor = std::pow(max_cells_total / wanted_total, 1.0 / D);
+    wanted_total = 1.0;
+    for (int k = 0; k < D; ++k) {
+      wanted[k] = std::max(1, static_cast<int>(std::floor(wanted[k] * factor)));
+      wanted_total *= wanted[k];
+    }
+  }
   cell_size_ = std::numeric_limits<double>::infinity();
   max_radius_ = std::numeric_limits<double>::infinity();
   radius_limit_ = std::numeric_limits<double>::infinity();
@@ -23,8 +44,7 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
   for (int k = 0; k < D; ++k) {
     periodic_[k] = domain.periodic(k);
     const double length = domain.upper[k] - domain.lower[k];
-    int count = min_cell_size > 0.0 ? static_cast<int>(std::floor(length / min_cell_size)) : 1;
-    count = std::clamp(count, 1, static_cast<int>(per_axis_cap));
+    const int count = wanted[k];
     cells_[k] = count;
     inverse_width_[k] = count / length;
     const double width = length / count;

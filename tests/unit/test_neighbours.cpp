@@ -456,6 +456,27 @@ TEST(NeighbourPruning, RowsBeyondTheRadiusAreSkipped) {
   }
 }
 
+// A long thin box (a 3D shock tube) gets cells as small along its length as
+// across it: the cap on the number of cells is on the total, 2N + 27, not
+// (2N + 27)^(1/3) per axis, which made this tube's cells 40 spacings long.
+TEST(NeighbourCells, ALongTubeGetsCellsOfTheAskedSizeAlongItsLength) {
+  Domain<3> domain;
+  domain.upper = Vec<3>(2.0, 0.05, 0.05);
+  const double spacing = 0.005;
+  const Eigen::Vector3i counts(400, 10, 10);  // 40000 particles
+  const VecArray<3> x = sph::regular_lattice<3>(domain.lower, domain.upper, counts);
+  CellList<3> cells;
+  cells.build(x, domain, 2.0 * spacing);
+  EXPECT_EQ(cells.cells_per_axis()[0], 200);  // 2 / 0.01
+  EXPECT_EQ(cells.cells_per_axis()[1], 5);
+  EXPECT_EQ(cells.cells_per_axis()[2], 5);
+  // Asked for more than 2N + 27 cells, all axes shrink by one factor.
+  cells.build(x, domain, 0.1 * spacing);
+  const auto& c = cells.cells_per_axis();
+  EXPECT_LE(double(c[0]) * c[1] * c[2], 2.0 * 40000 + 27);
+  EXPECT_NEAR(double(c[0]) / c[1], 40.0, 2.0);  // still the box's aspect ratio
+}
+
 TEST(NeighbourEmpty, NoParticles) {
   Domain<3> domain;
   const VecArray<3> x(3, 0);
