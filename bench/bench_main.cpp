@@ -11,6 +11,8 @@
 //                                     pass's gather lists
 //   BM_Forces<...>/N/threads          compute_forces alone, after one full
 //                                     RightHandSide::evaluate fills the fields
+//   BM_Gradients/N/threads            compute_velocity_gradients (∇·v, |∇×v|,
+//                                     ∇²u) alone, on the same list
 //
 // N is the lattice points per axis. Rates are per wall-clock second
 // (UseRealTime): the loops are OpenMP-parallel.
@@ -124,6 +126,13 @@ void BM_DensityPass(benchmark::State& state) {
   state.counters["interactions/s"] =
       benchmark::Counter(static_cast<double>(evaluations), benchmark::Counter::kIsRate);
   state.counters["ns/eval"] = total_ns / static_cast<double>(evaluations);
+  // Per neighbour within H h (what the other passes' ns/pair count): the
+  // search visits and the kernel evaluates a few more, out to 1.05 H h.
+  NeighbourList gathered;
+  Particles<3> q = l.particles;
+  compute_density(q, l.domain, l.kernel, DensitySettings{}, cells, &gathered);
+  state.counters["ns/neighbour"] =
+      total_ns / (static_cast<double>(gathered.total()) * state.iterations());
   state.counters["evals/iteration"] =
       static_cast<double>(evaluations) / static_cast<double>(iterations);  // per h iteration
   state.counters["h_iters/particle"] =
@@ -208,6 +217,34 @@ void BM_Forces(benchmark::State& state) {
   state.counters["pairs/s"] = benchmark::Counter(pairs, benchmark::Counter::kIsRate);
 }
 
+// The velocity-gradient pass (∇·v, |∇×v|, and the Cullen & Dehnen shear and
+// ∇²u when a switch asks for them) alone, on the force pass's list.
+void BM_Gradients(benchmark::State& state) {
+  set_threads(state);
+  const Lattice& l = lattice(static_cast<int>(state.range(0)));
+  Particles<3> p = l.particles;
+  std::mt19937_64 random(2);
+  std::uniform_real_distribution<double> noise(-0.1, 0.1);
+  for (Eigen::Index i = 0; i < p.size(); ++i)
+    for (int k = 0; k < 3; ++k) p.velocity(k, i) = noise(random);
+  RightHandSide<3> rhs(l.domain, l.kernel, DensitySettings{}, EquationOfState{}, EffectSettings{});
+  rhs.evaluate(p);
+  GradientRequest request;
+  request.velocity_gradients = true;
+  request.energy_laplacian = true;
+  const NeighbourList& neighbours = rhs.neighbours();
+  double total_ns = 0.0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    compute_velocity_gradients(p, l.domain, l.kernel, neighbours, request);
+    total_ns += elapsed_ns(start);
+    benchmark::DoNotOptimize(p.velocity_divergence.data());
+  }
+  per_particle_counters(state, p.size(), total_ns);
+  const double pairs = static_cast<double>(neighbours.total()) * state.iterations();
+  state.counters["ns/pair"] = total_ns / pairs;
+}
+
 // Lattice sizes × thread counts; 128³ (2.1 M particles) runs two iterations.
 void small_and_medium(benchmark::internal::Benchmark* b) {
   for (int n : {32, 64})
@@ -228,6 +265,9 @@ BENCHMARK(BM_SymmetricFromGathered)->Apply(small_and_medium);
 BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::none)->Apply(small_and_medium);
 BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::viscosity)->Apply(small_and_medium);
 BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::viscosity_conductivity)->Apply(small_and_medium);
+BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::viscosity_conductivity)->Apply(large);
+BENCHMARK(BM_Gradients)->Apply(small_and_medium);
+BENCHMARK(BM_Gradients)->Apply(large);
 
 }  // namespace
 

@@ -1,6 +1,9 @@
 #include "sph/density.hpp"
 
 #include <omp.h>
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
 #include <limits>
@@ -56,6 +59,41 @@ struct ParticleResult {
   std::int64_t evaluations = 0;
 };
 
+// Appends the (r², j) of a run with r² < r2_max and j != self to r2_out and
+// j_out, in order, and returns how many. Both outputs need room for len +
+// kLanes entries (whole vectors are stored past the kept ones). With
+// AVX-512 a vector compress keeps 8 at a time; elsewhere a branch-free loop
+// (the test decides only whether the next write overwrites this one). Both
+// keep the same entries in the same order.
+inline int keep_within(const double* r2, const std::int32_t* j, int len, double r2_max,
+                       std::int32_t self, double* r2_out, std::int32_t* j_out) {
+  int n = 0;
+#if defined(__AVX512F__) && defined(__AVX512VL__)
+  static_assert(kLanes == 8);
+  const __m512d limit = _mm512_set1_pd(r2_max);
+  const __m256i me = _mm256_set1_epi32(self);
+  for (int t = 0; t < len; t += 8) {
+    const __mmask8 valid =
+        t + 8 <= len ? static_cast<__mmask8>(0xFF) : static_cast<__mmask8>((1u << (len - t)) - 1);
+    const __m512d r2_v = _mm512_maskz_loadu_pd(valid, r2 + t);
+    const __m256i j_v = _mm256_maskz_loadu_epi32(valid, j + t);
+    const __mmask8 keep =
+        _mm512_mask_cmp_pd_mask(valid, r2_v, limit, _CMP_LT_OQ) & _mm256_cmpneq_epi32_mask(j_v, me);
+    _mm512_storeu_pd(r2_out + n, _mm512_maskz_compress_pd(keep, r2_v));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(j_out + n),
+                        _mm256_maskz_compress_epi32(keep, j_v));
+    n += __builtin_popcount(keep);
+  }
+#else
+  for (int t = 0; t < len; ++t) {
+    r2_out[n] = r2[t];
+    j_out[n] = j[t];
+    n += (r2[t] < r2_max) & (j[t] != self);
+  }
+#endif
+  return n;
+}
+
 // The j != i within `radius` of particle i, from the cells' runs: a
 // branch-free loop (the test of r decides only whether the next write
 // overwrites this one), then the square roots and masses in vector loops.
@@ -91,14 +129,7 @@ void gather(const CellList<D>& cells, const Particles<D>& p, const Domain<D>& do
       }
       run[t] = r2;
     }
-    double* r2_out = out.r.data();
-    std::int32_t* j_out = out.j.data();
-    for (int t = 0; t < len; ++t) {
-      const std::int32_t j = order[a + t];
-      r2_out[n] = run[t];
-      j_out[n] = j;
-      n += (run[t] < r2_max) & (j != self);
-    }
+    n += keep_within(run, order + a, len, r2_max, self, out.r.data() + n, out.j.data() + n);
   });
   out.ensure(static_cast<std::size_t>(padded_to_lanes(n)));
   out.count = n;
