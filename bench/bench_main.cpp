@@ -178,6 +178,23 @@ void BM_SymmetricFromGathered(benchmark::State& state) {
       static_cast<double>(list.total()) / static_cast<double>(p.size());
 }
 
+// Times pass() once per iteration; counters per particle and per pair of
+// the symmetric list the pass runs over.
+template <class Pass>
+void time_pair_pass(benchmark::State& state, Eigen::Index n, const NeighbourList& neighbours,
+                    Pass&& pass) {
+  double total_ns = 0.0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    pass();
+    total_ns += elapsed_ns(start);
+  }
+  per_particle_counters(state, n, total_ns);
+  const double pairs = static_cast<double>(neighbours.total()) * state.iterations();
+  state.counters["ns/pair"] = total_ns / pairs;
+  state.counters["pairs/s"] = benchmark::Counter(pairs, benchmark::Counter::kIsRate);
+}
+
 enum class ForceEffects { none, viscosity, viscosity_conductivity };
 
 template <ForceEffects E>
@@ -204,17 +221,10 @@ void BM_Forces(benchmark::State& state) {
   const PairTermSet<3> terms = set.pair_terms(p);
   const double beta = effects.viscosity ? effects.viscosity->beta : 2.0;
   const NeighbourList& neighbours = rhs.neighbours();
-  double total_ns = 0.0;
-  for (auto _ : state) {
-    const auto start = std::chrono::steady_clock::now();
+  time_pair_pass(state, p.size(), neighbours, [&] {
     compute_forces(p, l.domain, l.kernel, neighbours, beta, terms);
-    total_ns += elapsed_ns(start);
     benchmark::DoNotOptimize(p.acceleration.data());
-  }
-  per_particle_counters(state, p.size(), total_ns);
-  const double pairs = static_cast<double>(neighbours.total()) * state.iterations();
-  state.counters["ns/pair"] = total_ns / pairs;
-  state.counters["pairs/s"] = benchmark::Counter(pairs, benchmark::Counter::kIsRate);
+  });
 }
 
 // The velocity-gradient pass (∇·v, |∇×v|, and the Cullen & Dehnen shear and
@@ -233,16 +243,10 @@ void BM_Gradients(benchmark::State& state) {
   request.velocity_gradients = true;
   request.energy_laplacian = true;
   const NeighbourList& neighbours = rhs.neighbours();
-  double total_ns = 0.0;
-  for (auto _ : state) {
-    const auto start = std::chrono::steady_clock::now();
+  time_pair_pass(state, p.size(), neighbours, [&] {
     compute_velocity_gradients(p, l.domain, l.kernel, neighbours, request);
-    total_ns += elapsed_ns(start);
     benchmark::DoNotOptimize(p.velocity_divergence.data());
-  }
-  per_particle_counters(state, p.size(), total_ns);
-  const double pairs = static_cast<double>(neighbours.total()) * state.iterations();
-  state.counters["ns/pair"] = total_ns / pairs;
+  });
 }
 
 // Lattice sizes × thread counts; 128³ (2.1 M particles) runs two iterations.

@@ -20,19 +20,23 @@ namespace {
 // arrays over the neighbours (padded to whole lanes with pairs that add
 // zero): separation, distance, 1/r and dw/dq at q_i = r/h_i and q_j = r/h_j.
 // Filled by vector loops; the kernel is evaluated in batches.
+// Which kernel values a NeighbourBatch evaluates.
+enum class KernelValues { gradients_at_hi_and_hj, gradient_at_hi, shape_at_hi };
+
 template <int D>
 struct NeighbourBatch {
   static constexpr int kSize = Kernel::kBatch;
   alignas(64) double dx[D][kSize];
   alignas(64) double r[kSize], r_inv[kSize], qi[kSize], qj[kSize], dwi[kSize], dwj[kSize];
+  alignas(64) double wi[kSize];       // w(q_i), for the sums of W rather than ∇W
   alignas(64) std::int32_t j[kSize];  // the neighbour; a padding pair has j = i
   int count = 0;                      // real neighbours
   int padded = 0;                     // count rounded up to whole lanes
 
-  // Neighbours index[0..n) of the particle at xi with 1/h = hi_inv.
+  // Neighbours index[0..n) of particle i (1/h_i = hi_inv), and the kernel values asked for.
   void fill(const Domain<D>& domain, const double* position, const double* h_inv, Eigen::Index i,
             double hi_inv, const std::int32_t* index, int n, const Kernel& kernel,
-            bool with_hj = true) {
+            KernelValues values = KernelValues::gradients_at_hi_and_hj) {
     const Vec<D> xi = Eigen::Map<const Vec<D>>(position + D * i);
     count = n;
     padded = padded_to_lanes(n);
@@ -68,8 +72,12 @@ struct NeighbourBatch {
       r[s] = r_inv[s] = 0.0;
       qi[s] = qj[s] = beyond;
     }
+    if (values == KernelValues::shape_at_hi) {
+      kernel.w_batch(qi, wi, padded);
+      return;
+    }
     kernel.dw_dq_batch(qi, dwi, padded);
-    if (with_hj) kernel.dw_dq_batch(qj, dwj, padded);
+    if (values == KernelValues::gradients_at_hi_and_hj) kernel.dw_dq_batch(qj, dwj, padded);
   }
 };
 
@@ -192,7 +200,7 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
         const int len =
             static_cast<int>(std::min<std::int64_t>(NeighbourBatch<D>::kSize, row_end - start));
         batch.fill(domain, p.position.data(), h_inv.data(), i, hi_inv, list.index.data() + start,
-                   len, kernel, false);
+                   len, kernel, KernelValues::gradient_at_hi);
         for (int base = 0; base < batch.padded; base += kLanes) {
 #pragma omp simd
           for (int l = 0; l < kLanes; ++l) {
@@ -290,25 +298,40 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
   // R_i = Σ_j sign(∇·v_j) m_j W_ij / ρ_i (self included): near 1 where all
   // neighbours converge (a shock), so shear flows alone do not raise α.
   p.viscosity_limiter.resize(n);
-#pragma omp parallel for schedule(dynamic, 64)
-  for (Eigen::Index k = 0; k < rows.size(); ++k) {
-    const Eigen::Index i = rows.index(k);
-    const Vec<D> xi = p.position.col(i);
-    const double hi_inv = 1.0 / p.smoothing_length[i];
-    auto sign = [&](Eigen::Index k) { return p.velocity_divergence[k] < 0.0 ? -1.0 : 1.0; };
-    double W, dW;
-    kernel.density_terms(0.0, hi_inv, W, dW);
-    double R = sign(i) * p.mass[i] * W;
-    for (std::int64_t s = list.offset[k]; s < list.offset[k + 1]; ++s) {
-      const std::int32_t j = list.index[s];
-      kernel.density_terms(domain.separation(xi, p.position.col(j)).norm(), hi_inv, W, dW);
-      R += sign(j) * p.mass[j] * W;
+  const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
+  const double w0 = kernel.w(0.0);
+#pragma omp parallel
+  {
+    NeighbourBatch<D> batch;
+#pragma omp for schedule(dynamic, 64)
+    for (Eigen::Index k = 0; k < rows.size(); ++k) {
+      const Eigen::Index i = rows.index(k);
+      const double* divergence = p.velocity_divergence.data();
+      Lanes sum{};  // Σ_j sign(∇·v_j) m_j w(q_ij)
+      const std::int64_t row_begin = list.offset[k], row_end = list.offset[k + 1];
+      for (std::int64_t start = row_begin; start < row_end; start += NeighbourBatch<D>::kSize) {
+        const int len =
+            static_cast<int>(std::min<std::int64_t>(NeighbourBatch<D>::kSize, row_end - start));
+        batch.fill(domain, p.position.data(), h_inv.data(), i, h_inv[i], list.index.data() + start,
+                   len, kernel, KernelValues::shape_at_hi);
+        for (int base = 0; base < batch.padded; base += kLanes) {
+#pragma omp simd
+          for (int l = 0; l < kLanes; ++l) {
+            const int s = base + l;
+            const std::int32_t j = batch.j[s];  // padding: j = i, w = 0
+            const double sign = divergence[j] < 0.0 ? -1.0 : 1.0;
+            sum[l] += sign * p.mass[j] * batch.wi[s];
+          }
+        }
+      }
+      const double sign_i = divergence[i] < 0.0 ? -1.0 : 1.0;
+      const double norm = kernel.normalisation() * std::pow(h_inv[i], D);
+      const double R = norm * (sign_i * p.mass[i] * w0 + sum_lanes(sum)) / p.density[i];
+      const double weight = 2.0 * std::pow(1.0 - R, 4) * p.velocity_divergence[i];
+      const double numerator = weight * weight;
+      const double denominator = numerator + shear_squared[i];
+      p.viscosity_limiter[i] = denominator > 0.0 ? numerator / denominator : 0.0;
     }
-    R /= p.density[i];
-    const double weight = 2.0 * std::pow(1.0 - R, 4) * p.velocity_divergence[i];
-    const double numerator = weight * weight;
-    const double denominator = numerator + shear_squared[i];
-    p.viscosity_limiter[i] = denominator > 0.0 ? numerator / denominator : 0.0;
   }
 }
 
