@@ -34,6 +34,20 @@ struct NeighbourBatch {
   int padded = 0;                     // count rounded up to whole lanes
 
   // Neighbours index[0..n) of particle i (1/h_i = hi_inv), and the kernel values asked for.
+  // For each run of up to kSize neighbours in row k of `list` (particle i):
+  // fills the batch, then calls group(base) for each kLanes of them.
+  template <class Group>
+  void for_each_group(const NeighbourList& list, Eigen::Index k, const Domain<D>& domain,
+                      const double* position, const double* h_inv, Eigen::Index i,
+                      const Kernel& kernel, KernelValues values, Group&& group) {
+    const std::int64_t row_begin = list.offset[k], row_end = list.offset[k + 1];
+    for (std::int64_t start = row_begin; start < row_end; start += kSize) {
+      const int len = static_cast<int>(std::min<std::int64_t>(kSize, row_end - start));
+      fill(domain, position, h_inv, i, h_inv[i], list.index.data() + start, len, kernel, values);
+      for (int base = 0; base < padded; base += kLanes) group(base);
+    }
+  }
+
   void fill(const Domain<D>& domain, const double* position, const double* h_inv, Eigen::Index i,
             double hi_inv, const std::int32_t* index, int n, const Kernel& kernel,
             KernelValues values = KernelValues::gradients_at_hi_and_hj) {
@@ -120,54 +134,49 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       std::array<Lanes, D> acc{};
       Lanes du{}, vsig;
       vsig.fill(ci);
-      const std::int64_t row_begin = list.offset[k], row_end = list.offset[k + 1];
-      for (std::int64_t start = row_begin; start < row_end; start += NeighbourBatch<D>::kSize) {
-        const int len =
-            static_cast<int>(std::min<std::int64_t>(NeighbourBatch<D>::kSize, row_end - start));
-        batch.fill(domain, p.position.data(), h_inv.data(), i, h_inv[i], list.index.data() + start,
-                   len, kernel);
-        for (int base = 0; base < batch.padded; base += kLanes) {
+      batch.for_each_group(
+          list, k, domain, p.position.data(), h_inv.data(), i, kernel,
+          KernelValues::gradients_at_hi_and_hj, [&](int base) {
 #pragma omp simd
-          for (int l = 0; l < kLanes; ++l) {
-            const int s = base + l;
-            // A padding pair: j = i, dw = 0 and dx = 0, so every term is zero.
-            const std::int32_t j = batch.j[s];
-            const double r = batch.r[s], r_inv = batch.r_inv[s];
-            // (dW/dr)/r at h_i and at h_j: ∇_i W = F dx.
-            const double Fi = gi * batch.dwi[s] * r_inv;
-            const double Fj = g[j] * batch.dwj[s] * r_inv;
-            const double mj = p.mass[j];
-            double vdotr = 0.0;
-            for (int d = 0; d < D; ++d) vdotr += (vi[d] - velocity[D * j + d]) * batch.dx[d][s];
-            const double cj = p.sound_speed[j];
-            // Pressure pair term and the matching energy term.
-            double along = mj * (Ai * Fi + A[j] * Fj);
-            double e = mj * Ai * Fi * vdotr;
-            const double w = vdotr * r_inv;
-            const double approach = w < 0.0 ? -w : 0.0;
-            const double v = 0.5 * (ci + cj) + approach_factor * approach;
-            vsig[l] = v > vsig[l] ? v : vsig[l];
-            const Pair pair{j,
-                            r,
-                            Fi,
-                            Fj,
-                            mj,
-                            rhoi,
-                            p.density[j],
-                            ci,
-                            cj,
-                            ui,
-                            p.internal_energy[j],
-                            Pi,
-                            p.pressure[j],
-                            vdotr,
-                            approach};
-            std::apply([&](const auto&... term) { (term.add(pair, along, e), ...); }, local);
-            for (int d = 0; d < D; ++d) acc[d][l] -= along * batch.dx[d][s];
-            du[l] += e;
-          }
-        }
-      }
+            for (int l = 0; l < kLanes; ++l) {
+              const int s = base + l;
+              // A padding pair: j = i, dw = 0 and dx = 0, so every term is zero.
+              const std::int32_t j = batch.j[s];
+              const double r = batch.r[s], r_inv = batch.r_inv[s];
+              // (dW/dr)/r at h_i and at h_j: ∇_i W = F dx.
+              const double Fi = gi * batch.dwi[s] * r_inv;
+              const double Fj = g[j] * batch.dwj[s] * r_inv;
+              const double mj = p.mass[j];
+              double vdotr = 0.0;
+              for (int d = 0; d < D; ++d) vdotr += (vi[d] - velocity[D * j + d]) * batch.dx[d][s];
+              const double cj = p.sound_speed[j];
+              // Pressure pair term and the matching energy term.
+              double along = mj * (Ai * Fi + A[j] * Fj);
+              double e = mj * Ai * Fi * vdotr;
+              const double w = vdotr * r_inv;
+              const double approach = w < 0.0 ? -w : 0.0;
+              const double v = 0.5 * (ci + cj) + approach_factor * approach;
+              vsig[l] = v > vsig[l] ? v : vsig[l];
+              const Pair pair{j,
+                              r,
+                              Fi,
+                              Fj,
+                              mj,
+                              rhoi,
+                              p.density[j],
+                              ci,
+                              cj,
+                              ui,
+                              p.internal_energy[j],
+                              Pi,
+                              p.pressure[j],
+                              vdotr,
+                              approach};
+              std::apply([&](const auto&... term) { (term.add(pair, along, e), ...); }, local);
+              for (int d = 0; d < D; ++d) acc[d][l] -= along * batch.dx[d][s];
+              du[l] += e;
+            }
+          });
       for (int d = 0; d < D; ++d) p.acceleration(d, i) = sum_lanes(acc[d]);
       p.du_dt[i] = sum_lanes(du);
       p.signal_velocity[i] = max_lanes(vsig);
@@ -195,40 +204,35 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
       Lanes div{}, laplacian{};
       std::array<Lanes, 3> curl{};
       std::array<Lanes, D * D> gradient{};  // Σ m F (v_ij)_a dx_b, a-major
-      const std::int64_t row_begin = list.offset[k], row_end = list.offset[k + 1];
-      for (std::int64_t start = row_begin; start < row_end; start += NeighbourBatch<D>::kSize) {
-        const int len =
-            static_cast<int>(std::min<std::int64_t>(NeighbourBatch<D>::kSize, row_end - start));
-        batch.fill(domain, p.position.data(), h_inv.data(), i, hi_inv, list.index.data() + start,
-                   len, kernel, KernelValues::gradient_at_hi);
-        for (int base = 0; base < batch.padded; base += kLanes) {
+      batch.for_each_group(list, k, domain, p.position.data(), h_inv.data(), i, kernel,
+                           KernelValues::gradient_at_hi, [&](int base) {
 #pragma omp simd
-          for (int l = 0; l < kLanes; ++l) {
-            const int s = base + l;
-            const std::int32_t j = batch.j[s];  // padding: j = i, F = 0
-            const double mF = p.mass[j] * (gi * batch.dwi[s] * batch.r_inv[s]);
-            double v[3] = {0.0, 0.0, 0.0}, x[3] = {0.0, 0.0, 0.0};
-            for (int d = 0; d < D; ++d) {
-              v[d] = vi[d] - velocity[D * j + d];
-              x[d] = batch.dx[d][s];
-            }
-            double vdotr = 0.0;
-            for (int d = 0; d < D; ++d) vdotr += v[d] * x[d];
-            div[l] += mF * vdotr;
-            if constexpr (D >= 2) {
-              curl[0][l] += mF * (v[1] * x[2] - v[2] * x[1]);
-              curl[1][l] += mF * (v[2] * x[0] - v[0] * x[2]);
-              curl[2][l] += mF * (v[0] * x[1] - v[1] * x[0]);
-            }
-            if constexpr (Limiter)
-              for (int a = 0; a < D; ++a)
-                for (int b = 0; b < D; ++b) gradient[a * D + b][l] += mF * v[a] * x[b];
-            // Brookshaw (1985): ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij.
-            if constexpr (Laplacian)
-              laplacian[l] += mF / p.density[j] * (ui - p.internal_energy[j]);
-          }
-        }
-      }
+                             for (int l = 0; l < kLanes; ++l) {
+                               const int s = base + l;
+                               const std::int32_t j = batch.j[s];  // padding: j = i, F = 0
+                               const double mF = p.mass[j] * (gi * batch.dwi[s] * batch.r_inv[s]);
+                               double v[3] = {0.0, 0.0, 0.0}, x[3] = {0.0, 0.0, 0.0};
+                               for (int d = 0; d < D; ++d) {
+                                 v[d] = vi[d] - velocity[D * j + d];
+                                 x[d] = batch.dx[d][s];
+                               }
+                               double vdotr = 0.0;
+                               for (int d = 0; d < D; ++d) vdotr += v[d] * x[d];
+                               div[l] += mF * vdotr;
+                               if constexpr (D >= 2) {
+                                 curl[0][l] += mF * (v[1] * x[2] - v[2] * x[1]);
+                                 curl[1][l] += mF * (v[2] * x[0] - v[0] * x[2]);
+                                 curl[2][l] += mF * (v[0] * x[1] - v[1] * x[0]);
+                               }
+                               if constexpr (Limiter)
+                                 for (int a = 0; a < D; ++a)
+                                   for (int b = 0; b < D; ++b)
+                                     gradient[a * D + b][l] += mF * v[a] * x[b];
+                               // Brookshaw (1985): ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij.
+                               if constexpr (Laplacian)
+                                 laplacian[l] += mF / p.density[j] * (ui - p.internal_energy[j]);
+                             }
+                           });
       const double norm = 1.0 / (p.omega[i] * p.density[i]);
       p.velocity_divergence[i] = -norm * sum_lanes(div);
       const Eigen::Vector3d c(sum_lanes(curl[0]), sum_lanes(curl[1]), sum_lanes(curl[2]));
@@ -308,22 +312,16 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
       const Eigen::Index i = rows.index(k);
       const double* divergence = p.velocity_divergence.data();
       Lanes sum{};  // Σ_j sign(∇·v_j) m_j w(q_ij)
-      const std::int64_t row_begin = list.offset[k], row_end = list.offset[k + 1];
-      for (std::int64_t start = row_begin; start < row_end; start += NeighbourBatch<D>::kSize) {
-        const int len =
-            static_cast<int>(std::min<std::int64_t>(NeighbourBatch<D>::kSize, row_end - start));
-        batch.fill(domain, p.position.data(), h_inv.data(), i, h_inv[i], list.index.data() + start,
-                   len, kernel, KernelValues::shape_at_hi);
-        for (int base = 0; base < batch.padded; base += kLanes) {
+      batch.for_each_group(list, k, domain, p.position.data(), h_inv.data(), i, kernel,
+                           KernelValues::shape_at_hi, [&](int base) {
 #pragma omp simd
-          for (int l = 0; l < kLanes; ++l) {
-            const int s = base + l;
-            const std::int32_t j = batch.j[s];  // padding: j = i, w = 0
-            const double sign = divergence[j] < 0.0 ? -1.0 : 1.0;
-            sum[l] += sign * p.mass[j] * batch.wi[s];
-          }
-        }
-      }
+                             for (int l = 0; l < kLanes; ++l) {
+                               const int s = base + l;
+                               const std::int32_t j = batch.j[s];  // padding: j = i, w = 0
+                               const double sign = divergence[j] < 0.0 ? -1.0 : 1.0;
+                               sum[l] += sign * p.mass[j] * batch.wi[s];
+                             }
+                           });
       const double sign_i = divergence[i] < 0.0 ? -1.0 : 1.0;
       const double norm = kernel.normalisation() * std::pow(h_inv[i], D);
       const double R = norm * (sign_i * p.mass[i] * w0 + sum_lanes(sum)) / p.density[i];
