@@ -94,21 +94,13 @@ inline int keep_within(const double* r2, const std::int32_t* j, int len, double 
   return n;
 }
 
-// The j != i within `radius` of particle i, from the cells' runs: a
-// branch-free loop (the test of r decides only whether the next write
-// overwrites this one), then the square roots and masses in vector loops.
+// The j != i within `radius` of particle i, from the cells' runs: r² in a
+// vector loop, keep_within, then the square roots and masses in vector loops.
 template <int D>
-void gather(const CellList<D>& cells, const Particles<D>& p, const Domain<D>& domain,
+void gather(const CellList<D>& cells, const Particles<D>& p, const MinimumImage<D>& image,
             Eigen::Index i, double radius, Candidates& out) {
   const Vec<D> xi = p.position.col(i);
   const double r2_max = radius * radius;
-  // Minimum image as Domain::separation takes it: one shift of a box length
-  // when |dx| exceeds half of it (never on an open axis).
-  std::array<double, D> length, half;
-  for (int k = 0; k < D; ++k) {
-    length[k] = domain.upper[k] - domain.lower[k];
-    half[k] = domain.periodic(k) ? 0.5 * length[k] : std::numeric_limits<double>::infinity();
-  }
   std::array<const double*, D> x;
   for (int k = 0; k < D; ++k) x[k] = cells.sorted_coordinate(k);
   const std::int32_t* order = cells.order().data();
@@ -123,8 +115,7 @@ void gather(const CellList<D>& cells, const Particles<D>& p, const Domain<D>& do
     for (int t = 0; t < len; ++t) {
       double r2 = 0.0;
       for (int k = 0; k < D; ++k) {
-        double d = xi[k] - x[k][a + t];
-        d = d > half[k] ? d - length[k] : (d < -half[k] ? d + length[k] : d);
+        const double d = image(xi[k] - x[k][a + t], k);
         r2 += d * d;
       }
       run[t] = r2;
@@ -176,7 +167,7 @@ void kernel_sums(const Kernel& kernel, const Candidates& c, double h_inv, double
 
 template <int D>
 ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
-                              const Domain<D>& domain, const Kernel& kernel,
+                              const MinimumImage<D>& image, const Kernel& kernel,
                               const DensitySettings& settings, Eigen::Index i, double h_limit,
                               Candidates& candidates) {
   const double support = kernel.support();
@@ -189,13 +180,13 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
   // Gather a little beyond the support so that the small changes of h from
   // one step to the next need no new search; search again when h outgrows it.
   double radius = std::min(cells.radius_limit(), kGatherMargin * support * h);
-  gather(cells, p, domain, i, radius, candidates);
+  gather(cells, p, image, i, radius, candidates);
 
   for (int it = 1; it <= settings.max_iterations; ++it) {
     result.iterations = it;
     if (support * h > radius) {
       radius = std::min(cells.radius_limit(), kGatherMargin * support * h);
-      gather(cells, p, domain, i, radius, candidates);
+      gather(cells, p, image, i, radius, candidates);
     }
     const double h_inv = 1.0 / h;
     double sum_w, sum_dh;
@@ -271,6 +262,7 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
   // Cells sized for the smallest support; particles with a larger h search
   // more cells (CellList::for_each_candidate with a radius), so none is missed
   // and the list needs no rebuild when h grows.
+  const MinimumImage<D> image(domain);
   cells.build(p.position, domain,
               kCellFraction * kGatherMargin * support * p.smoothing_length.minCoeff());
 
@@ -290,7 +282,7 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
 #pragma omp for schedule(dynamic, 64)
     for (Eigen::Index i = 0; i < n; ++i) {  // row i: particle active.index(i)
       results[i] =
-          solve_particle(cells, p, domain, kernel, settings, active.index(i), h_limit, candidates);
+          solve_particle(cells, p, image, kernel, settings, active.index(i), h_limit, candidates);
       if (gathered) {
         list_thread[i] = omp_get_thread_num();
         list_start[i] = static_cast<std::int64_t>(own.size());

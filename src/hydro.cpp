@@ -5,7 +5,6 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cmath>
-#include <limits>
 #include <tuple>
 #include <type_traits>
 #include <variant>
@@ -16,59 +15,51 @@ namespace sph {
 
 namespace {
 
-// The geometry of up to Kernel::kBatch neighbours of one particle, as
-// arrays over the neighbours (padded to whole lanes with pairs that add
-// zero): separation, distance, 1/r and dw/dq at q_i = r/h_i and q_j = r/h_j.
-// Filled by vector loops; the kernel is evaluated in batches.
 // Which kernel values a NeighbourBatch evaluates.
 enum class KernelValues { gradients_at_hi_and_hj, gradient_at_hi, shape_at_hi };
 
+// The geometry of up to kSize neighbours of one particle, as arrays over the
+// neighbours (padded to whole lanes with pairs that add zero): separation,
+// distance, 1/r, q_i = r/h_i, q_j = r/h_j and the kernel values a pass asks
+// for. Filled by vector loops; the kernel is evaluated in batches.
 template <int D>
-struct NeighbourBatch {
+class NeighbourBatch {
+ public:
   static constexpr int kSize = Kernel::kBatch;
   alignas(64) double dx[D][kSize];
   alignas(64) double r[kSize], r_inv[kSize], qi[kSize], qj[kSize], dwi[kSize], dwj[kSize];
   alignas(64) double wi[kSize];       // w(q_i), for the sums of W rather than ∇W
   alignas(64) std::int32_t j[kSize];  // the neighbour; a padding pair has j = i
-  int count = 0;                      // real neighbours
-  int padded = 0;                     // count rounded up to whole lanes
 
-  // Neighbours index[0..n) of particle i (1/h_i = hi_inv), and the kernel values asked for.
+  NeighbourBatch(const Domain<D>& domain, const Kernel& kernel, const double* position,
+                 const double* h_inv, KernelValues values)
+      : image_(domain), kernel_(kernel), position_(position), h_inv_(h_inv), values_(values) {}
+
   // For each run of up to kSize neighbours in row k of `list` (particle i):
   // fills the batch, then calls group(base) for each kLanes of them.
   template <class Group>
-  void for_each_group(const NeighbourList& list, Eigen::Index k, const Domain<D>& domain,
-                      const double* position, const double* h_inv, Eigen::Index i,
-                      const Kernel& kernel, KernelValues values, Group&& group) {
+  void for_each_group(const NeighbourList& list, Eigen::Index k, Eigen::Index i, Group&& group) {
     const std::int64_t row_begin = list.offset[k], row_end = list.offset[k + 1];
     for (std::int64_t start = row_begin; start < row_end; start += kSize) {
       const int len = static_cast<int>(std::min<std::int64_t>(kSize, row_end - start));
-      fill(domain, position, h_inv, i, h_inv[i], list.index.data() + start, len, kernel, values);
-      for (int base = 0; base < padded; base += kLanes) group(base);
+      fill(i, list.index.data() + start, len);
+      for (int base = 0; base < padded_to_lanes(len); base += kLanes) group(base);
     }
   }
 
-  void fill(const Domain<D>& domain, const double* position, const double* h_inv, Eigen::Index i,
-            double hi_inv, const std::int32_t* index, int n, const Kernel& kernel,
-            KernelValues values = KernelValues::gradients_at_hi_and_hj) {
-    const Vec<D> xi = Eigen::Map<const Vec<D>>(position + D * i);
-    count = n;
-    padded = padded_to_lanes(n);
-    std::array<double, D> length, half;
-    for (int k = 0; k < D; ++k) {
-      length[k] = domain.upper[k] - domain.lower[k];
-      half[k] = domain.periodic(k) ? 0.5 * length[k] : std::numeric_limits<double>::infinity();
-    }
-    const double beyond = 2.0 * kernel.support();  // q of a padding pair: w = dw = 0
+ private:
+  // Neighbours index[0..n) of particle i.
+  void fill(Eigen::Index i, const std::int32_t* index, int n) {
+    const Vec<D> xi = Eigen::Map<const Vec<D>>(position_ + D * i);
+    const double hi_inv = h_inv_[i];
+    const int padded = padded_to_lanes(n);
 #pragma omp simd
     for (int s = 0; s < n; ++s) {
-      const std::int32_t j = index[s];
-      this->j[s] = j;
+      const std::int32_t js = index[s];
+      j[s] = js;
       double r2 = 0.0;
       for (int k = 0; k < D; ++k) {
-        // Domain::separation, branch-free: the same value bit for bit.
-        double d = xi[k] - position[D * j + k];
-        d = d > half[k] ? d - length[k] : (d < -half[k] ? d + length[k] : d);
+        const double d = image_(xi[k] - position_[D * js + k], k);  // as Domain::separation
         dx[k][s] = d;
         r2 += d * d;
       }
@@ -78,21 +69,28 @@ struct NeighbourBatch {
       // branch (which would keep the loop from vectorising).
       r_inv[s] = (rs > 0.0 ? 1.0 : 0.0) / (rs > 0.0 ? rs : 1.0);
       qi[s] = rs * hi_inv;
-      qj[s] = rs * h_inv[j];
+      qj[s] = rs * h_inv_[js];
     }
+    const double beyond = 2.0 * kernel_.support();  // q of a padding pair: w = dw = 0
     for (int s = n; s < padded; ++s) {
       j[s] = static_cast<std::int32_t>(i);
       for (int k = 0; k < D; ++k) dx[k][s] = 0.0;
       r[s] = r_inv[s] = 0.0;
       qi[s] = qj[s] = beyond;
     }
-    if (values == KernelValues::shape_at_hi) {
-      kernel.w_batch(qi, wi, padded);
+    if (values_ == KernelValues::shape_at_hi) {
+      kernel_.w_batch(qi, wi, padded);
       return;
     }
-    kernel.dw_dq_batch(qi, dwi, padded);
-    if (values == KernelValues::gradients_at_hi_and_hj) kernel.dw_dq_batch(qj, dwj, padded);
+    kernel_.dw_dq_batch(qi, dwi, padded);
+    if (values_ == KernelValues::gradients_at_hi_and_hj) kernel_.dw_dq_batch(qj, dwj, padded);
   }
+
+  MinimumImage<D> image_;
+  const Kernel& kernel_;
+  const double* position_;
+  const double* h_inv_;
+  KernelValues values_;
 };
 
 // One neighbour loop with the pressure term and the given pair terms (one
@@ -118,7 +116,8 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   const double* velocity = p.velocity.data();
 #pragma omp parallel
   {
-    NeighbourBatch<D> batch;
+    NeighbourBatch<D> batch(domain, kernel, p.position.data(), h_inv.data(),
+                            KernelValues::gradients_at_hi_and_hj);
 #pragma omp for schedule(dynamic, 64)
     for (Eigen::Index k = 0; k < rows; ++k) {
       const Eigen::Index i = active.index(k);  // row k of the list
@@ -134,49 +133,47 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       std::array<Lanes, D> acc{};
       Lanes du{}, vsig;
       vsig.fill(ci);
-      batch.for_each_group(
-          list, k, domain, p.position.data(), h_inv.data(), i, kernel,
-          KernelValues::gradients_at_hi_and_hj, [&](int base) {
+      batch.for_each_group(list, k, i, [&](int base) {
 #pragma omp simd
-            for (int l = 0; l < kLanes; ++l) {
-              const int s = base + l;
-              // A padding pair: j = i, dw = 0 and dx = 0, so every term is zero.
-              const std::int32_t j = batch.j[s];
-              const double r = batch.r[s], r_inv = batch.r_inv[s];
-              // (dW/dr)/r at h_i and at h_j: ∇_i W = F dx.
-              const double Fi = gi * batch.dwi[s] * r_inv;
-              const double Fj = g[j] * batch.dwj[s] * r_inv;
-              const double mj = p.mass[j];
-              double vdotr = 0.0;
-              for (int d = 0; d < D; ++d) vdotr += (vi[d] - velocity[D * j + d]) * batch.dx[d][s];
-              const double cj = p.sound_speed[j];
-              // Pressure pair term and the matching energy term.
-              double along = mj * (Ai * Fi + A[j] * Fj);
-              double e = mj * Ai * Fi * vdotr;
-              const double w = vdotr * r_inv;
-              const double approach = w < 0.0 ? -w : 0.0;
-              const double v = 0.5 * (ci + cj) + approach_factor * approach;
-              vsig[l] = v > vsig[l] ? v : vsig[l];
-              const Pair pair{j,
-                              r,
-                              Fi,
-                              Fj,
-                              mj,
-                              rhoi,
-                              p.density[j],
-                              ci,
-                              cj,
-                              ui,
-                              p.internal_energy[j],
-                              Pi,
-                              p.pressure[j],
-                              vdotr,
-                              approach};
-              std::apply([&](const auto&... term) { (term.add(pair, along, e), ...); }, local);
-              for (int d = 0; d < D; ++d) acc[d][l] -= along * batch.dx[d][s];
-              du[l] += e;
-            }
-          });
+        for (int l = 0; l < kLanes; ++l) {
+          const int s = base + l;
+          // A padding pair: j = i, dw = 0 and dx = 0, so every term is zero.
+          const std::int32_t j = batch.j[s];
+          const double r = batch.r[s], r_inv = batch.r_inv[s];
+          // (dW/dr)/r at h_i and at h_j: ∇_i W = F dx.
+          const double Fi = gi * batch.dwi[s] * r_inv;
+          const double Fj = g[j] * batch.dwj[s] * r_inv;
+          const double mj = p.mass[j];
+          double vdotr = 0.0;
+          for (int d = 0; d < D; ++d) vdotr += (vi[d] - velocity[D * j + d]) * batch.dx[d][s];
+          const double cj = p.sound_speed[j];
+          // Pressure pair term and the matching energy term.
+          double along = mj * (Ai * Fi + A[j] * Fj);
+          double e = mj * Ai * Fi * vdotr;
+          const double w = vdotr * r_inv;
+          const double approach = w < 0.0 ? -w : 0.0;
+          const double v = 0.5 * (ci + cj) + approach_factor * approach;
+          vsig[l] = v > vsig[l] ? v : vsig[l];
+          const Pair pair{j,
+                          r,
+                          Fi,
+                          Fj,
+                          mj,
+                          rhoi,
+                          p.density[j],
+                          ci,
+                          cj,
+                          ui,
+                          p.internal_energy[j],
+                          Pi,
+                          p.pressure[j],
+                          vdotr,
+                          approach};
+          std::apply([&](const auto&... term) { (term.add(pair, along, e), ...); }, local);
+          for (int d = 0; d < D; ++d) acc[d][l] -= along * batch.dx[d][s];
+          du[l] += e;
+        }
+      });
       for (int d = 0; d < D; ++d) p.acceleration(d, i) = sum_lanes(acc[d]);
       p.du_dt[i] = sum_lanes(du);
       p.signal_velocity[i] = max_lanes(vsig);
@@ -188,12 +185,13 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
 // summed in fixed lanes over NeighbourBatch geometry.
 template <int D, bool Limiter, bool Laplacian>
 void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
-                   const NeighbourList& list, const ActiveSet& rows, ScalarArray& shear_squared) {
-  const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
+                   const NeighbourList& list, const ActiveSet& rows, const ScalarArray& h_inv,
+                   ScalarArray& shear_squared) {
   const double* velocity = p.velocity.data();
 #pragma omp parallel
   {
-    NeighbourBatch<D> batch;
+    NeighbourBatch<D> batch(domain, kernel, p.position.data(), h_inv.data(),
+                            KernelValues::gradient_at_hi);
 #pragma omp for schedule(dynamic, 64)
     for (Eigen::Index k = 0; k < rows.size(); ++k) {
       const Eigen::Index i = rows.index(k);  // row k of the list
@@ -204,35 +202,32 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
       Lanes div{}, laplacian{};
       std::array<Lanes, 3> curl{};
       std::array<Lanes, D * D> gradient{};  // Σ m F (v_ij)_a dx_b, a-major
-      batch.for_each_group(list, k, domain, p.position.data(), h_inv.data(), i, kernel,
-                           KernelValues::gradient_at_hi, [&](int base) {
+      batch.for_each_group(list, k, i, [&](int base) {
 #pragma omp simd
-                             for (int l = 0; l < kLanes; ++l) {
-                               const int s = base + l;
-                               const std::int32_t j = batch.j[s];  // padding: j = i, F = 0
-                               const double mF = p.mass[j] * (gi * batch.dwi[s] * batch.r_inv[s]);
-                               double v[3] = {0.0, 0.0, 0.0}, x[3] = {0.0, 0.0, 0.0};
-                               for (int d = 0; d < D; ++d) {
-                                 v[d] = vi[d] - velocity[D * j + d];
-                                 x[d] = batch.dx[d][s];
-                               }
-                               double vdotr = 0.0;
-                               for (int d = 0; d < D; ++d) vdotr += v[d] * x[d];
-                               div[l] += mF * vdotr;
-                               if constexpr (D >= 2) {
-                                 curl[0][l] += mF * (v[1] * x[2] - v[2] * x[1]);
-                                 curl[1][l] += mF * (v[2] * x[0] - v[0] * x[2]);
-                                 curl[2][l] += mF * (v[0] * x[1] - v[1] * x[0]);
-                               }
-                               if constexpr (Limiter)
-                                 for (int a = 0; a < D; ++a)
-                                   for (int b = 0; b < D; ++b)
-                                     gradient[a * D + b][l] += mF * v[a] * x[b];
-                               // Brookshaw (1985): ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij.
-                               if constexpr (Laplacian)
-                                 laplacian[l] += mF / p.density[j] * (ui - p.internal_energy[j]);
-                             }
-                           });
+        for (int l = 0; l < kLanes; ++l) {
+          const int s = base + l;
+          const std::int32_t j = batch.j[s];  // padding: j = i, F = 0
+          const double mF = p.mass[j] * (gi * batch.dwi[s] * batch.r_inv[s]);
+          double v[3] = {0.0, 0.0, 0.0}, x[3] = {0.0, 0.0, 0.0};
+          for (int d = 0; d < D; ++d) {
+            v[d] = vi[d] - velocity[D * j + d];
+            x[d] = batch.dx[d][s];
+          }
+          double vdotr = 0.0;
+          for (int d = 0; d < D; ++d) vdotr += v[d] * x[d];
+          div[l] += mF * vdotr;
+          if constexpr (D >= 2) {
+            curl[0][l] += mF * (v[1] * x[2] - v[2] * x[1]);
+            curl[1][l] += mF * (v[2] * x[0] - v[0] * x[2]);
+            curl[2][l] += mF * (v[0] * x[1] - v[1] * x[0]);
+          }
+          if constexpr (Limiter)
+            for (int a = 0; a < D; ++a)
+              for (int b = 0; b < D; ++b) gradient[a * D + b][l] += mF * v[a] * x[b];
+          // Brookshaw (1985): ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij.
+          if constexpr (Laplacian) laplacian[l] += mF / p.density[j] * (ui - p.internal_energy[j]);
+        }
+      });
       const double norm = 1.0 / (p.omega[i] * p.density[i]);
       p.velocity_divergence[i] = -norm * sum_lanes(div);
       const Eigen::Vector3d c(sum_lanes(curl[0]), sum_lanes(curl[1]), sum_lanes(curl[2]));
@@ -282,10 +277,11 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
   ScalarArray shear_squared;
   if (request.cullen_dehnen_limiter) shear_squared.resize(n);
   if (request.energy_laplacian) p.energy_laplacian.resize(n);
+  const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
   // One instantiation per choice of the optional sums: no branch in the lanes.
   auto run = [&](auto limiter, auto laplacian) {
-    gradient_loop<D, decltype(limiter)::value, decltype(laplacian)::value>(p, domain, kernel, list,
-                                                                           rows, shear_squared);
+    gradient_loop<D, decltype(limiter)::value, decltype(laplacian)::value>(
+        p, domain, kernel, list, rows, h_inv, shear_squared);
   };
   using Yes = std::true_type;
   using No = std::false_type;
@@ -302,26 +298,25 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
   // R_i = Σ_j sign(∇·v_j) m_j W_ij / ρ_i (self included): near 1 where all
   // neighbours converge (a shock), so shear flows alone do not raise α.
   p.viscosity_limiter.resize(n);
-  const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
   const double w0 = kernel.w(0.0);
+  const double* divergence = p.velocity_divergence.data();
 #pragma omp parallel
   {
-    NeighbourBatch<D> batch;
+    NeighbourBatch<D> batch(domain, kernel, p.position.data(), h_inv.data(),
+                            KernelValues::shape_at_hi);
 #pragma omp for schedule(dynamic, 64)
     for (Eigen::Index k = 0; k < rows.size(); ++k) {
       const Eigen::Index i = rows.index(k);
-      const double* divergence = p.velocity_divergence.data();
       Lanes sum{};  // Σ_j sign(∇·v_j) m_j w(q_ij)
-      batch.for_each_group(list, k, domain, p.position.data(), h_inv.data(), i, kernel,
-                           KernelValues::shape_at_hi, [&](int base) {
+      batch.for_each_group(list, k, i, [&](int base) {
 #pragma omp simd
-                             for (int l = 0; l < kLanes; ++l) {
-                               const int s = base + l;
-                               const std::int32_t j = batch.j[s];  // padding: j = i, w = 0
-                               const double sign = divergence[j] < 0.0 ? -1.0 : 1.0;
-                               sum[l] += sign * p.mass[j] * batch.wi[s];
-                             }
-                           });
+        for (int l = 0; l < kLanes; ++l) {
+          const int s = base + l;
+          const std::int32_t j = batch.j[s];  // padding: j = i, w = 0
+          const double sign = divergence[j] < 0.0 ? -1.0 : 1.0;
+          sum[l] += sign * p.mass[j] * batch.wi[s];
+        }
+      });
       const double sign_i = divergence[i] < 0.0 ? -1.0 : 1.0;
       const double norm = kernel.normalisation() * std::pow(h_inv[i], D);
       const double R = norm * (sign_i * p.mass[i] * w0 + sum_lanes(sum)) / p.density[i];

@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace sph {
@@ -30,21 +31,7 @@ struct Domain {
   // separation(a, b) == -separation(b, a) bit for bit: pair forces stay
   // exactly antisymmetric.
   Eigen::Matrix<double, D, 1> separation(const Eigen::Matrix<double, D, 1>& a,
-                                         const Eigen::Matrix<double, D, 1>& b) const {
-    // Positions are kept inside the box, so one image shift suffices; the
-    // comparisons (not std::round, a libm call) keep the pair loops fast.
-    Eigen::Matrix<double, D, 1> d = a - b;
-    for (int k = 0; k < D; ++k) {
-      if (periodic(k)) {
-        const double length = upper[k] - lower[k];
-        if (d[k] > 0.5 * length)
-          d[k] -= length;
-        else if (d[k] < -0.5 * length)
-          d[k] += length;
-      }
-    }
-    return d;
-  }
+                                         const Eigen::Matrix<double, D, 1>& b) const;
 
   // Put a position back into the box on periodic axes.
   void wrap(Eigen::Ref<Eigen::Matrix<double, D, 1>> x) const {
@@ -62,5 +49,35 @@ struct Domain {
     return true;
   }
 };
+
+// The minimum-image rule, with the box's lengths computed once: the pair
+// loops keep one and apply it per component inside vector loops. Positions
+// are kept inside the box, so one shift of a box length suffices; the
+// comparisons are selects (not std::round, a libm call, nor branches).
+template <int D>
+struct MinimumImage {
+  std::array<double, D> length{};
+  std::array<double, D> half{};  // half the length; +inf on an open axis (never shifted)
+
+  explicit MinimumImage(const Domain<D>& domain) {
+    for (int k = 0; k < D; ++k) {
+      length[k] = domain.upper[k] - domain.lower[k];
+      half[k] = domain.periodic(k) ? 0.5 * length[k] : std::numeric_limits<double>::infinity();
+    }
+  }
+  // Component k of a difference of positions, wrapped.
+  double operator()(double d, int k) const {
+    return d > half[k] ? d - length[k] : (d < -half[k] ? d + length[k] : d);
+  }
+};
+
+template <int D>
+Eigen::Matrix<double, D, 1> Domain<D>::separation(const Eigen::Matrix<double, D, 1>& a,
+                                                  const Eigen::Matrix<double, D, 1>& b) const {
+  const MinimumImage<D> image(*this);
+  Eigen::Matrix<double, D, 1> d;
+  for (int k = 0; k < D; ++k) d[k] = image(a[k] - b[k], k);
+  return d;
+}
 
 }  // namespace sph

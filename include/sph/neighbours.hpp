@@ -67,8 +67,9 @@ class CellList {
   // coordinates sorted_coordinate(k)[a..b). A loop over a run streams
   // through memory and vectorises. Rows of cells (along axis 0) that lie
   // wholly beyond `radius` of x are skipped, and each row is trimmed to the
-  // cells the sphere reaches: about 40% fewer candidates than the full
-  // (2 reach + 1)^D block in 3D.
+  // cells the sphere's chord reaches (from a cell's centre, with cells of
+  // half the radius, 105 of the 125 cells of the 5^3 block: see the
+  // NeighbourPruning test).
   template <class Visit>
   void for_each_range(const Vec<D>& x, double radius, Visit&& visit) const {
     std::array<int, D> first, count;

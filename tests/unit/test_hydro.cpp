@@ -242,7 +242,8 @@ void check_against_direct_sum(int per_axis, double eta) {
   RightHandSide<D> rhs(domain, kernel, density, EquationOfState{}, effects);
   rhs.evaluate(p);
   const Eigen::Index n = p.size();
-  ASSERT_GT(rhs.neighbours().total(), 2 * Kernel::kBatch * n / 2) << "rows must span batches";
+  // More than one batch per row on average.
+  ASSERT_GT(rhs.neighbours().total(), Kernel::kBatch * n) << "rows must span batches";
   // The Balsara-limited α per particle, as the effect hands it to the loop.
   EffectSet<D> set(effects);
   const auto terms = set.pair_terms(p);
