@@ -226,8 +226,8 @@ double Kernel::default_eta(std::string_view name, int dimension) {
   };
   static constexpr Entry table[] = {
       {"cubic_spline", {1.05, 1.2, 1.28}},  {"quartic_spline", {1.0, 1.2, 1.25}},
-      {"quintic_spline", {1.05, 1.0, 1.0}}, {"wendland_c2", {1.7, 1.8, 1.6}},
-      {"wendland_c4", {1.5, 1.6, 1.65}},    {"wendland_c6", {1.6, 1.7, 1.65}},
+      {"quintic_spline", {1.05, 1.0, 1.0}}, {"wendland_c2", {1.7, 1.9, 1.6}},
+      {"wendland_c4", {1.5, 1.8, 1.65}},    {"wendland_c6", {1.6, 1.85, 1.65}},
   };
   for (const Entry& e : table)
     if (name == e.name && dimension >= 1 && dimension <= 3) return e.eta[dimension - 1];

@@ -218,6 +218,19 @@ void fill_default_eta(toml::table& document) {
   table->insert("eta", Kernel::default_eta(kernel, static_cast<int>(dimension)));
 }
 
+// The generator's keys whose default depends on the dimension (the shock
+// tube's lattice), written into the document as fill_default_eta does.
+void fill_generator_defaults(toml::table& document) {
+  const std::string generator = document.at_path("problem.generator").value_or(std::string{});
+  const std::int64_t dimension = document.at_path("problem.dimension").value_or(std::int64_t{1});
+  toml::table* problem = document["problem"].as_table();
+  if (!problem || dimension < 1 || dimension > 3) return;  // validation says what is wrong
+  for (const auto& g : problem_generators())
+    if (g.name == generator && g.dimension_defaults)
+      for (const auto& [key, value] : g.dimension_defaults(static_cast<int>(dimension)))
+        if (!problem->contains(key)) problem->insert(key, value);
+}
+
 Scene resolve(toml::table document, const std::string& name, const std::string& source,
               const std::vector<std::string>& overrides) {
   Schema schema = scene_schema(document, source);
@@ -225,6 +238,7 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
     apply_override(document, assignment, schema);
     schema = scene_schema(document, source);  // an override may enable an effect
   }
+  fill_generator_defaults(document);
   fill_default_eta(document);
   Scene s;
   s.name = name;

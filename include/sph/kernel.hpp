@@ -56,8 +56,8 @@ class Kernel {
   static const std::vector<std::string>& names();
   // The eta a scene gets when it names none: for each kernel and dimension,
   // the smallest eta at or above Phantom's hfact whose SPH density on the
-  // lattices our generators use (1D uniform; 2D and 3D bcc, each also
-  // stretched 0.5-2.4x along x, as a 1D wave does) is within 0.1% (1D) or
+  // lattices our generators use (1D uniform; 2D hexagonal and bcc, 3D bcc,
+  // each also stretched 0.5-2.4x along x, as a 1D wave does) is within 0.1% (1D) or
   // 0.3% (2D/3D) of the true density. At eta = 1 the B-splines are a
   // partition of unity on a 1D lattice (exact), but the cubic's and quintic's
   // neighbours then sit on their knots, where w''' jumps: the right-hand side

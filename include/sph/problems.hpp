@@ -9,6 +9,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sph/config.hpp"
@@ -59,11 +60,15 @@ struct ProblemGenerator {
   Comparison (*compare_2d)(const Scene&, const Particles<2>&, const Domain<2>&, double) = nullptr;
   Comparison (*compare_3d)(const Scene&, const Particles<3>&, const Domain<3>&, double) = nullptr;
   ExactProfile (*profile)(const Scene&, double time, int samples) = nullptr;
+  // problem.* string keys whose default depends on the dimension, as
+  // (key under [problem], value): a scene that names none of them gets these,
+  // written into it like kernel.eta, so the resolved scene shows what was used.
+  std::vector<std::pair<std::string, std::string>> (*dimension_defaults)(int dimension) = nullptr;
 };
 
 // Fills a ProblemGenerator from a struct with static members name,
 // description, keys(), particle_estimate(), generate<D>(), and optionally
-// compare<D>() and profile().
+// compare<D>() and profile(), and dimension_defaults().
 template <class P>
 ProblemGenerator make_generator() {
   ProblemGenerator g{P::name,
@@ -79,6 +84,7 @@ ProblemGenerator make_generator() {
     g.compare_3d = &P::template compare<3>;
     g.profile = &P::profile;
   }
+  if constexpr (requires { &P::dimension_defaults; }) g.dimension_defaults = &P::dimension_defaults;
   return g;
 }
 

@@ -224,10 +224,20 @@ struct ShockTube {
                     "2D/3D: lattice layers of the denser state across the tube (periodic)", 1,
                     1000),
         string_key("problem.lattice", "bcc",
-                   "2D/3D: lattice of both states (bcc keeps its density estimate when a 1D "
-                   "wave stretches it; cubic does not)",
+                   "2D/3D: lattice of both states; without it close_packed (hexagonal) in 2D "
+                   "and bcc in 3D (both keep their density estimate when a 1D wave stretches "
+                   "them; cubic does not)",
                    lattice_names()),
     };
+  }
+
+  // The lattice whose tube converges. In 2D the square (bcc) lattice's
+  // contact pressure jump grows with resolution (-0.33%, -0.88%, -1.17% at
+  // resolution 192, 384, 768) while the hexagonal one's falls (+2.1%, +0.76%,
+  // +0.10%); the Wendland kernels' 2D default eta is chosen on it.
+  static std::vector<std::pair<std::string, std::string>> dimension_defaults(int dimension) {
+    if (dimension == 1) return {};
+    return {{"lattice", dimension == 2 ? "close_packed" : "bcc"}};
   }
 
   // As if the denser state filled the whole double tube: an upper bound

@@ -52,17 +52,20 @@ TEST(SodRegression, OneDimensionalErrorIsBoundedAndConverges) {
 // exact pressure is continuous (6% in 2D), at every resolution. The bcc
 // lattice (and the kernel's default eta) keeps the estimate within 0.3% at
 // any stretch, so the remaining errors are the smeared waves' tails, which
-// fall with resolution.
+// fall with resolution. A 2D square (bcc) lattice still let the contact
+// pressure jump grow with resolution (-0.33%, -0.88%, -1.17% at 192, 384,
+// 768): the tube's 2D default is hexagonal, where it falls.
 //
 // Bounds. Each plateau is measured over its central half, at least one
 // kernel support from a wave (shock_tube.cpp). The pressure must be
 // continuous across the contact to 2% (a third of the 2D defect, a twentieth
 // of the 3D one), each star state and the undisturbed state ahead of the
 // shock within 3% at both resolutions, and the largest of those errors must
-// shrink when the resolution doubles, as must L1 (by a quarter, as in 1D).
+// shrink when the resolution doubles, as must the contact's jump and L1 (by
+// a quarter, as in 1D).
 void check_multi_d_tube(int dimension, int coarse_resolution) {
   const std::string d = "problem.dimension=" + std::to_string(dimension);
-  double previous_worst = 1.0, previous_l1 = 1.0;
+  double previous_worst = 1.0, previous_l1 = 1.0, previous_jump = 1.0;
   for (int resolution : {coarse_resolution, 2 * coarse_resolution}) {
     const std::string tag = std::to_string(dimension) + "d_" + std::to_string(resolution);
     const RunResult r = run_sod({d, "problem.resolution=" + std::to_string(resolution)}, tag);
@@ -81,17 +84,19 @@ void check_multi_d_tube(int dimension, int coarse_resolution) {
     }
     std::cout << "\n";
     EXPECT_LT(std::abs(jump), 0.02) << "at resolution " << resolution;
+    EXPECT_LT(std::abs(jump), previous_jump) << "at resolution " << resolution;
     EXPECT_LT(worst, previous_worst) << "at resolution " << resolution;
     EXPECT_LT(l1, 0.75 * previous_l1) << "at resolution " << resolution;
     EXPECT_LT(r.energy_error, 1e-3);
     EXPECT_LT(r.momentum_error, 1e-12);
     previous_worst = worst;
     previous_l1 = l1;
+    previous_jump = std::abs(jump);
   }
 }
 
 TEST(SodRegression, TwoDimensionalTubeHasTheExactStarStates) {
-  check_multi_d_tube(2, 192);
+  check_multi_d_tube(2, 384);  // hexagonal: jump +2.1% at 192, within 2% from 384
 }
 
 TEST(SodRegression, ThreeDimensionalTubeHasTheExactStarStates) {

@@ -25,6 +25,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "sph/kernel.hpp"
@@ -819,17 +820,18 @@ TEST_P(KernelNearSupportRoundoff, StrictlyPositiveAndMonotoneUpToSupport) {
   EXPECT_EQ(noisy, 0);
 }
 
-// The default eta's promise (kernel.hpp): on the generators' lattice (bcc in
-// 2D/3D), unstretched and stretched along x as a 1D compression or
-// rarefaction does, the SPH density sum at a lattice point is within 0.1%
-// (1D) or 0.3% (2D/3D) of the true density. A density bias beyond that does
-// not shrink with N and shows in every shock-tube plateau.
+// The default eta's promise (kernel.hpp): on the generators' lattices (2D
+// hexagonal, the shock tube's default, and bcc; 3D bcc), unstretched and
+// stretched along x as a 1D compression or rarefaction does, the SPH density
+// sum at a lattice point is within 0.1% (1D) or 0.3% (2D/3D) of the true
+// density. A density bias beyond that does not shrink with N and shows in
+// every shock-tube plateau.
 template <int D>
-double lattice_density_bias(const Kernel& kernel, double eta, double stretch) {
-  const sph::Lattice lattice = sph::Lattice::bcc;
+double lattice_density_bias(const Kernel& kernel, double eta, double stretch,
+                            sph::Lattice lattice = sph::Lattice::bcc) {
   const int cells =
       2 * static_cast<int>(std::ceil(kernel.support() * eta * 2.0 / std::min(1.0, stretch))) + 3;
-  Eigen::Matrix<double, D, 1> lower = Eigen::Matrix<double, D, 1>::Constant(-0.5 * cells);
+  Eigen::Matrix<double, D, 1> lower = -0.5 * cells * sph::lattice_cell_aspect<D>(lattice);
   Eigen::Matrix<double, D, 1> upper = -lower;
   lower[0] *= stretch;
   upper[0] *= stretch;
@@ -851,11 +853,17 @@ TEST_P(KernelDefaultEta, LatticeDensityWithinItsStatedBias) {
   const double bound = dim() == 1 ? 1e-3 : 3e-3;
   double worst = 0.0;
   for (double stretch : {0.5, 0.7, 1.0, 1.4, 2.0, 2.4}) {
-    const double bias = dim() == 1   ? lattice_density_bias<1>(kernel_, eta, stretch)
-                        : dim() == 2 ? lattice_density_bias<2>(kernel_, eta, stretch)
-                                     : lattice_density_bias<3>(kernel_, eta, stretch);
-    worst = std::max(worst, std::abs(bias));
-    EXPECT_LT(std::abs(bias), bound) << "stretch " << stretch << ", eta " << eta;
+    std::vector<double> biases;
+    if (dim() == 1) biases = {lattice_density_bias<1>(kernel_, eta, stretch)};
+    if (dim() == 2)
+      biases = {lattice_density_bias<2>(kernel_, eta, stretch, sph::Lattice::close_packed),
+                lattice_density_bias<2>(kernel_, eta, stretch, sph::Lattice::bcc)};
+    if (dim() == 3) biases = {lattice_density_bias<3>(kernel_, eta, stretch)};
+    for (std::size_t k = 0; k < biases.size(); ++k) {
+      worst = std::max(worst, std::abs(biases[k]));
+      EXPECT_LT(std::abs(biases[k]), bound)
+          << "stretch " << stretch << ", eta " << eta << (k == 0 ? "" : ", 2D bcc");
+    }
   }
   std::printf("[default eta] %s: eta %.2f, worst lattice density bias %.3f%%\n", label().c_str(),
               eta, 100.0 * worst);
@@ -867,6 +875,21 @@ TEST(KernelOldDefaultEta, TheCubicSplineAtEta12IsBiasedBeyondTheBound) {
                cubic3 = Kernel::from_name("cubic_spline", 3);
   EXPECT_GT(std::abs(lattice_density_bias<1>(cubic1, 1.2, 1.0)), 1e-3);
   EXPECT_GT(std::abs(lattice_density_bias<3>(cubic3, 1.2, 1.0)), 3e-3);
+}
+
+TEST(KernelOldDefaultEta, TheWendlandKernelsAtTheirBccEtaAreBiasedOnTheHexagonalLattice) {
+  // 2D defaults chosen on bcc alone (C2 1.8, C4 1.6, C6 1.7) miss the bound
+  // on the hexagonal lattice the 2D shock tube now uses.
+  const std::pair<const char*, double> old_2d[] = {
+      {"wendland_c2", 1.8}, {"wendland_c4", 1.6}, {"wendland_c6", 1.7}};
+  for (const auto& [name, eta] : old_2d) {
+    double worst = 0.0;
+    for (double stretch : {0.5, 0.7, 1.0, 1.4, 2.0, 2.4})
+      worst =
+          std::max(worst, std::abs(lattice_density_bias<2>(Kernel::from_name(name, 2), eta, stretch,
+                                                           sph::Lattice::close_packed)));
+    EXPECT_GT(worst, 3e-3) << name;
+  }
 }
 
 }  // namespace

@@ -237,6 +237,19 @@ TEST(SceneOverrides, BareStringAndNumbersAndGivenMarks) {
   EXPECT_DOUBLE_EQ(s.output_times.back(), 0.1);
 }
 
+// The shock tube's lattice default depends on the dimension (hexagonal in
+// 2D, bcc in 3D) and is written into the resolved scene; a named one stays.
+TEST(SceneDefaults, TheTubeLatticeFollowsTheDimensionUnlessNamed) {
+  EXPECT_FALSE(load(kTube).config.given("problem.lattice"));
+  EXPECT_EQ(load(kTube, {"problem.dimension=2"}).config.string("problem.lattice"), "close_packed");
+  EXPECT_EQ(load(kTube, {"problem.dimension=3"}).config.string("problem.lattice"), "bcc");
+  EXPECT_EQ(
+      load(kTube, {"problem.dimension=2", "problem.lattice=bcc"}).config.string("problem.lattice"),
+      "bcc");
+  EXPECT_TRUE(contains(load_error(kTube, {"problem.dimension=2", "problem.lattice=square"}),
+                       "problem.lattice"));
+}
+
 TEST(SceneOverrides, LaterOverrideWins) {
   EXPECT_DOUBLE_EQ(load(kTube, {"time.end=0.1", "time.end=0.3"}).t_end, 0.3);
 }
