@@ -218,17 +218,24 @@ void fill_default_eta(toml::table& document) {
   table->insert("eta", Kernel::default_eta(kernel, static_cast<int>(dimension)));
 }
 
-// The generator's keys whose default depends on the dimension (the shock
-// tube's lattice), written into the document as fill_default_eta does.
+// The keys whose default the generator chooses by dimension and kernel (the
+// shock tube's kernel and lattice), written into the document as
+// fill_default_eta does, before it: the eta follows the kernel.
 void fill_generator_defaults(toml::table& document) {
   const std::string generator = document.at_path("problem.generator").value_or(std::string{});
   const std::int64_t dimension = document.at_path("problem.dimension").value_or(std::int64_t{1});
-  toml::table* problem = document["problem"].as_table();
-  if (!problem || dimension < 1 || dimension > 3) return;  // validation says what is wrong
-  for (const auto& g : problem_generators())
-    if (g.name == generator && g.dimension_defaults)
-      for (const auto& [key, value] : g.dimension_defaults(static_cast<int>(dimension)))
-        if (!problem->contains(key)) problem->insert(key, value);
+  if (dimension < 1 || dimension > 3) return;  // validation says what is wrong
+  const std::string kernel = document.at_path("kernel.name").value_or(std::string{});
+  for (const auto& g : problem_generators()) {
+    if (g.name != generator || !g.scene_defaults) continue;
+    for (const auto& [path, value] : g.scene_defaults(static_cast<int>(dimension), kernel)) {
+      if (document.at_path(path)) continue;
+      const std::size_t dot = path.find('.');
+      const std::string section = path.substr(0, dot), key = path.substr(dot + 1);
+      if (!document.contains(section)) document.insert(section, toml::table{});
+      if (toml::table* table = document[section].as_table()) table->insert(key, value);
+    }
+  }
 }
 
 Scene resolve(toml::table document, const std::string& name, const std::string& source,

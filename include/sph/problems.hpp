@@ -60,15 +60,17 @@ struct ProblemGenerator {
   Comparison (*compare_2d)(const Scene&, const Particles<2>&, const Domain<2>&, double) = nullptr;
   Comparison (*compare_3d)(const Scene&, const Particles<3>&, const Domain<3>&, double) = nullptr;
   ExactProfile (*profile)(const Scene&, double time, int samples) = nullptr;
-  // problem.* string keys whose default depends on the dimension, as
-  // (key under [problem], value): a scene that names none of them gets these,
-  // written into it like kernel.eta, so the resolved scene shows what was used.
-  std::vector<std::pair<std::string, std::string>> (*dimension_defaults)(int dimension) = nullptr;
+  // String keys whose default this generator chooses by dimension and
+  // kernel, as (key path, value); `kernel` is the scene's kernel.name, or ""
+  // when it names none. A scene that names none of these keys gets them,
+  // written into it like kernel.eta, so the resolved scene shows what is used.
+  std::vector<std::pair<std::string, std::string>> (*scene_defaults)(
+      int dimension, const std::string& kernel) = nullptr;
 };
 
 // Fills a ProblemGenerator from a struct with static members name,
 // description, keys(), particle_estimate(), generate<D>(), and optionally
-// compare<D>() and profile(), and dimension_defaults().
+// compare<D>() and profile(), and scene_defaults().
 template <class P>
 ProblemGenerator make_generator() {
   ProblemGenerator g{P::name,
@@ -84,7 +86,7 @@ ProblemGenerator make_generator() {
     g.compare_3d = &P::template compare<3>;
     g.profile = &P::profile;
   }
-  if constexpr (requires { &P::dimension_defaults; }) g.dimension_defaults = &P::dimension_defaults;
+  if constexpr (requires { &P::scene_defaults; }) g.scene_defaults = &P::scene_defaults;
   return g;
 }
 

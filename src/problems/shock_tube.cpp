@@ -44,6 +44,11 @@ analytic::GasState state_from(const std::vector<double>& v) {
 // are the dense state's scaled by ratio^(1/D) (SWIFT's and Phantom's layout),
 // rounded to whole cells across the tube; the along-tube cell makes up the
 // rest of the density ratio exactly.
+// problem.transverse_layers = 0: the width leaves this much room over twice
+// the thin state's support, and layers are sought up to the limit.
+constexpr double kAutomaticRoom = 1.1;
+constexpr int kMaxAutomaticLayers = 400;
+
 template <int D>
 TubeLayout layout(const Scene& s) {
   const Config& c = s.config;
@@ -74,40 +79,45 @@ TubeLayout layout(const Scene& s) {
   const Vec<D> aspect = lattice_cell_aspect<D>(t.lattice);
   // resolution = lattice layers per unit length along the tube (dense state).
   const double cell_x = per_cell / s.resolution;
-  const int layers = static_cast<int>(c.integer("problem.transverse_layers"));
-  if (D > 1 && layers % per_cell != 0)
-    throw ConfigError(s.source + ": problem.transverse_layers = " + std::to_string(layers) +
+  const int layers_named = static_cast<int>(c.integer("problem.transverse_layers"));
+  if (D > 1 && layers_named % per_cell != 0)
+    throw ConfigError(s.source + ": problem.transverse_layers = " + std::to_string(layers_named) +
                       " must be a multiple of " + std::to_string(per_cell) +
                       " for problem.lattice = \"" + c.string("problem.lattice") +
                       "\" (whole cells across the tube)");
-  const int cells = D == 1 ? 1 : layers / per_cell;
-  const int cells_thin =
-      D == 1 ? 1 : std::max(1, static_cast<int>(std::lround(cells / std::pow(ratio, 1.0 / D))));
-  const double transverse_ratio = D == 1 ? 1.0 : static_cast<double>(cells) / cells_thin;
-  const double along_ratio = ratio / std::pow(transverse_ratio, D - 1);
-  const double extent_dense = 2.0 * (left_denser ? t.interface : t.length - t.interface);
-  const double extent_thin = 2.0 * (left_denser ? t.length - t.interface : t.interface);
-  const double n_dense = extent_dense / cell_x;
-  const double n_thin = extent_thin / (cell_x * along_ratio);
-  auto whole = [](double x) { return std::abs(x - std::round(x)) < 1e-6 * std::max(1.0, x); };
-  if (!whole(n_dense) || !whole(n_thin) || std::round(n_thin) < 1) {
-    std::ostringstream out;
-    out << s.source << ": problem.resolution = " << s.resolution << " gives " << n_dense << " and "
-        << n_thin << " lattice cells along the two states; both must be whole numbers "
-        << "for equal-mass particles with the exact densities " << rho_dense << " and " << rho_thin
-        << ". Pick a resolution that makes " << extent_dense << " * resolution / " << per_cell
-        << " and " << extent_thin << " * resolution / " << per_cell * along_ratio << " whole";
-    if (D > 1) out << " (or change problem.transverse_layers)";
-    throw ConfigError(out.str());
-  }
-  const double width = cells * cell_x * (D > 1 ? aspect[D - 1] : 1.0);
-  t.width = width;
-  std::array<double, 3> cell_dense, cell_thin;
-  cell_dense.fill(width / cells);
-  cell_thin.fill(width / cells_thin);
-  cell_dense[0] = cell_x;
-  cell_thin[0] = cell_x * along_ratio;
-  if (D > 1) {
+  std::array<double, 3> cell_dense{}, cell_thin{};
+  int cells = 1, cells_thin = 1;
+  double n_dense = 0.0, n_thin = 0.0;
+  // The layout for `layers` across, or why there is none: "" when it fits.
+  // `room` >= 1 asks for that much more width than the minimum image needs.
+  auto attempt = [&](int layers, double room) -> std::string {
+    cells = D == 1 ? 1 : layers / per_cell;
+    cells_thin =
+        D == 1 ? 1 : std::max(1, static_cast<int>(std::lround(cells / std::pow(ratio, 1.0 / D))));
+    const double transverse_ratio = D == 1 ? 1.0 : static_cast<double>(cells) / cells_thin;
+    const double along_ratio = ratio / std::pow(transverse_ratio, D - 1);
+    const double extent_dense = 2.0 * (left_denser ? t.interface : t.length - t.interface);
+    const double extent_thin = 2.0 * (left_denser ? t.length - t.interface : t.interface);
+    n_dense = extent_dense / cell_x;
+    n_thin = extent_thin / (cell_x * along_ratio);
+    auto whole = [](double x) { return std::abs(x - std::round(x)) < 1e-6 * std::max(1.0, x); };
+    if (!whole(n_dense) || !whole(n_thin) || std::round(n_thin) < 1) {
+      std::ostringstream out;
+      out << s.source << ": problem.resolution = " << s.resolution << " gives " << n_dense
+          << " and " << n_thin << " lattice cells along the two states; both must be whole "
+          << "numbers for equal-mass particles with the exact densities " << rho_dense << " and "
+          << rho_thin << ". Pick a resolution that makes " << extent_dense << " * resolution / "
+          << per_cell << " and " << extent_thin << " * resolution / " << per_cell * along_ratio
+          << " whole";
+      if (D > 1) out << " (or change problem.transverse_layers)";
+      return out.str();
+    }
+    t.width = cells * cell_x * (D > 1 ? aspect[D - 1] : 1.0);
+    cell_dense.fill(t.width / cells);
+    cell_thin.fill(t.width / cells_thin);
+    cell_dense[0] = cell_x;
+    cell_thin[0] = cell_x * along_ratio;
+    if (D == 1) return "";
     // Minimum image: the support of the thinnest state's h must fit in half
     // the periodic width of the tube.
     const double support = s.kernel.support();
@@ -115,15 +125,30 @@ TubeLayout layout(const Scene& s) {
     for (int k = 0; k < D; ++k) volume_thin *= cell_thin[k];
     const double h_thin =
         s.eta * std::pow(volume_thin / lattice_points_per_cell(t.lattice, D), 1.0 / D);
-    if (support * h_thin > 0.5 * width) {
-      std::ostringstream out;
-      out << s.source
-          << ": the tube is too narrow for the kernel: problem.transverse_layers = " << layers
-          << " gives a width of " << width << " but the low-density state's support "
-          << support * h_thin << " needs at least twice that; use problem.transverse_layers >= "
-          << per_cell * static_cast<int>(std::ceil(2.0 * support * h_thin / (width / cells)));
-      throw ConfigError(out.str());
-    }
+    if (room * support * h_thin <= 0.5 * t.width) return "";
+    std::ostringstream out;
+    out << s.source
+        << ": the tube is too narrow for the kernel: problem.transverse_layers = " << layers
+        << " gives a width of " << t.width << " but the low-density state's support "
+        << support * h_thin << " needs at least twice that; use problem.transverse_layers >= "
+        << per_cell * static_cast<int>(std::ceil(2.0 * support * h_thin / (t.width / cells)));
+    return out.str();
+  };
+  if (D == 1 || layers_named > 0) {
+    if (const std::string why = attempt(layers_named, 1.0); !why.empty()) throw ConfigError(why);
+  } else {
+    // 0: the fewest layers that hold twice the thin state's support with
+    // kAutomaticRoom to spare (its h grows where its density dips, and h may
+    // not pass the minimum image) and give whole cells at this resolution.
+    std::string why;
+    int layers = per_cell;
+    for (; layers <= kMaxAutomaticLayers; layers += per_cell)
+      if ((why = attempt(layers, kAutomaticRoom)).empty()) break;
+    if (layers > kMaxAutomaticLayers)
+      throw ConfigError(s.source + ": problem.transverse_layers = 0 (automatic) finds no " +
+                        "layer count up to " + std::to_string(kMaxAutomaticLayers) +
+                        " that fits the kernel with whole cells; pick another " +
+                        "problem.resolution or name the layers (the last tried: " + why + ")");
   }
   t.cell_left = left_denser ? cell_dense : cell_thin;
   t.cell_right = left_denser ? cell_thin : cell_dense;
@@ -220,32 +245,40 @@ struct ShockTube {
                       "right state (density, velocity, pressure)", 3),
         positive_key("problem.length", 1.0, "tube length L; the box is the double tube [0, 2L)"),
         positive_key("problem.interface", 0.5, "position of the discontinuity in (0, L)"),
-        integer_key("problem.transverse_layers", 20,
-                    "2D/3D: lattice layers of the denser state across the tube (periodic)", 1,
-                    1000),
+        integer_key("problem.transverse_layers", 0,
+                    "2D/3D: lattice layers of the denser state across the tube (periodic); 0: "
+                    "the fewest that hold twice the thin state's kernel support, with 10% to "
+                    "spare, and give whole cells at the resolution",
+                    0, 1000),
         string_key("problem.lattice", "bcc",
-                   "2D/3D: lattice of both states; without it close_packed (hexagonal) in 2D "
-                   "and bcc in 3D (both keep their density estimate when a 1D wave stretches "
-                   "them; cubic does not)",
+                   "2D/3D: lattice of both states (bcc keeps its density estimate when a 1D "
+                   "wave stretches it; cubic does not)",
                    lattice_names()),
     };
   }
 
-  // The lattice whose tube converges. In 2D the square (bcc) lattice's
-  // contact pressure jump grows with resolution (-0.33%, -0.88%, -1.17% at
-  // resolution 192, 384, 768) while the hexagonal one's falls (+2.1%, +0.76%,
-  // +0.10%); the Wendland kernels' 2D default eta is chosen on it.
-  static std::vector<std::pair<std::string, std::string>> dimension_defaults(int dimension) {
+  // The kernel whose tube comes closest to converging, measured by the
+  // contact pressure jump and star states (README "Which kernel a multi-D
+  // tube gets"). With the cubic spline on bcc the jump levels off near -1.3%
+  // in 2D and grows in 3D (-0.25%, -0.97% at resolution 192, 384); with the
+  // quintic it falls to 0.02% in 2D and stays within 0.35% in 3D up to 768.
+  static std::vector<std::pair<std::string, std::string>> scene_defaults(int dimension,
+                                                                         const std::string&) {
     if (dimension == 1) return {};
-    return {{"lattice", dimension == 2 ? "close_packed" : "bcc"}};
+    return {{"kernel.name", "quintic_spline"}};
   }
 
   // As if the denser state filled the whole double tube: an upper bound
   // that needs none of layout()'s checks.
   static double particle_estimate(const Scene& s) {
+    const std::int64_t layers = s.config.integer("problem.transverse_layers");
+    if (s.dimension > 1 && layers == 0) {  // automatic: its layout decides
+      const TubeLayout t = s.dimension == 2 ? layout<2>(s) : layout<3>(s);
+      return 2.0 * s.config.real("problem.length") * s.resolution *
+             lattice_points(t.width * s.resolution, s.dimension - 1);
+    }
     return 2.0 * s.config.real("problem.length") * s.resolution *
-           lattice_points(static_cast<double>(s.config.integer("problem.transverse_layers")),
-                          s.dimension - 1);
+           lattice_points(static_cast<double>(layers), s.dimension - 1);
   }
 
   template <int D>

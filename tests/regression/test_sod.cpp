@@ -52,9 +52,10 @@ TEST(SodRegression, OneDimensionalErrorIsBoundedAndConverges) {
 // exact pressure is continuous (6% in 2D), at every resolution. The bcc
 // lattice (and the kernel's default eta) keeps the estimate within 0.3% at
 // any stretch, so the remaining errors are the smeared waves' tails, which
-// fall with resolution. A 2D square (bcc) lattice still let the contact
-// pressure jump grow with resolution (-0.33%, -0.88%, -1.17% at 192, 384,
-// 768): the tube's 2D default is hexagonal, where it falls.
+// fall with resolution. With the cubic spline on bcc the contact pressure
+// jump still levelled off near -1.3% in 2D and grew in 3D (-0.25%, -0.97%
+// at 192, 384); with the quintic, the tube's 2D/3D default, it falls (3D:
+// +0.65%, -0.13%) and stays within 0.35% up to 768 (README).
 //
 // Bounds. Each plateau is measured over its central half, at least one
 // kernel support from a wave (shock_tube.cpp). The pressure must be
@@ -96,11 +97,13 @@ void check_multi_d_tube(int dimension, int coarse_resolution) {
 }
 
 TEST(SodRegression, TwoDimensionalTubeHasTheExactStarStates) {
-  check_multi_d_tube(2, 384);  // hexagonal: jump +2.1% at 192, within 2% from 384
+  check_multi_d_tube(2, 384);
 }
 
+// 192 and 384, not lower: at 96 and 192 the cubic spline's jump still fell
+// (+0.50%, -0.25%) and hid that it grows beyond.
 TEST(SodRegression, ThreeDimensionalTubeHasTheExactStarStates) {
-  check_multi_d_tube(3, 96);
+  check_multi_d_tube(3, 192);
 }
 
 TEST(SodRegression, ArkodeMatchesLeapfrogAndItsEnergyErrorFallsWithRtol) {

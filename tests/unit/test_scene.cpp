@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "../support/messages.hpp"
+#include "sph/kernel.hpp"
 #include "sph/problems.hpp"
 #include "sph/registry.hpp"
 #include "sph/scene.hpp"
@@ -237,17 +238,50 @@ TEST(SceneOverrides, BareStringAndNumbersAndGivenMarks) {
   EXPECT_DOUBLE_EQ(s.output_times.back(), 0.1);
 }
 
-// The shock tube's lattice default depends on the dimension (hexagonal in
-// 2D, bcc in 3D) and is written into the resolved scene; a named one stays.
-TEST(SceneDefaults, TheTubeLatticeFollowsTheDimensionUnlessNamed) {
-  EXPECT_FALSE(load(kTube).config.given("problem.lattice"));
-  EXPECT_EQ(load(kTube, {"problem.dimension=2"}).config.string("problem.lattice"), "close_packed");
-  EXPECT_EQ(load(kTube, {"problem.dimension=3"}).config.string("problem.lattice"), "bcc");
-  EXPECT_EQ(
-      load(kTube, {"problem.dimension=2", "problem.lattice=bcc"}).config.string("problem.lattice"),
-      "bcc");
+// The shock tube's kernel default depends on the dimension (the quintic in
+// 2D/3D, where the cubic's tube does not converge: shock_tube.cpp) and is
+// written into the resolved scene, with its eta; a named kernel stays.
+TEST(SceneDefaults, TheTubeKernelFollowsTheDimensionUnlessNamed) {
+  EXPECT_EQ(load(kTube).kernel.name(), "cubic_spline");
+  for (const char* d : {"problem.dimension=2", "problem.dimension=3"}) {
+    const Scene s = load(kTube, {d});
+    EXPECT_EQ(s.kernel.name(), "quintic_spline") << d;
+    EXPECT_TRUE(s.config.given("kernel.name")) << d;
+    EXPECT_DOUBLE_EQ(s.eta, sph::Kernel::default_eta("quintic_spline", s.dimension)) << d;
+    EXPECT_EQ(s.config.string("problem.lattice"), "bcc") << d;
+  }
+  EXPECT_EQ(load(kTube, {"problem.dimension=3", "kernel.name=cubic_spline"}).kernel.name(),
+            "cubic_spline");
   EXPECT_TRUE(contains(load_error(kTube, {"problem.dimension=2", "problem.lattice=square"}),
                        "problem.lattice"));
+}
+
+// problem.transverse_layers = 0 (the default): the tube is as narrow as the
+// minimum image allows with 10% to spare, so that no h in the thin state
+// reaches half the periodic width; a named count that is too narrow is
+// refused, naming the count that would do.
+TEST(SceneDefaults, TheAutomaticTubeWidthHoldsTwiceTheThinSupport) {
+  for (int d : {2, 3}) {
+    const Scene s =
+        load(kTube, {"problem.dimension=" + std::to_string(d), "problem.resolution=192"});
+    double width = 0.0, h_max = 0.0;
+    if (d == 2) {
+      const auto state = sph::generate_initial_state<2>(s);
+      width = state.domain.size()[1];
+      h_max = state.particles.smoothing_length.maxCoeff();
+    } else {
+      const auto state = sph::generate_initial_state<3>(s);
+      width = state.domain.size()[1];
+      h_max = state.particles.smoothing_length.maxCoeff();
+    }
+    EXPECT_GE(width, 2.0 * 1.1 * s.kernel.support() * h_max) << d << "D";
+  }
+  const std::string narrow = config_error_of([&] {
+    sph::validate_initial_state(load(
+        kTube, {"problem.dimension=3", "problem.resolution=192", "problem.transverse_layers=8"}));
+  });
+  EXPECT_TRUE(contains(narrow, "too narrow for the kernel")) << narrow;
+  EXPECT_TRUE(contains(narrow, "use problem.transverse_layers >= ")) << narrow;
 }
 
 TEST(SceneOverrides, LaterOverrideWins) {
