@@ -51,9 +51,12 @@ import numpy as np  # noqa: E402
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 TOOL = "tools/accuracy_cost"
 
-# Phantom's default hfact per kernel (its kernel_*.f90 files: hfact_default),
-# our eta: h = eta (m / rho)^(1/D).
-DEFAULT_KERNELS = [("cubic_spline", "1.2"), ("quintic_spline", "1.0"), ("wendland_c4", "1.5")]
+# Each kernel at its default eta for the sweep's dimension (Kernel::default_eta,
+# listed by `sph kernels`): what a scene that names no kernel.eta runs with.
+# h = eta (m / rho)^(1/D).
+DEFAULT_ETA = "default"
+DEFAULT_KERNELS = [("cubic_spline", DEFAULT_ETA), ("quintic_spline", DEFAULT_ETA),
+                   ("wendland_c4", DEFAULT_ETA)]
 FULL_INTEGRATORS = ["leapfrog"] + [
     f"arkode:{method}:{rtol}"
     for method in ("bogacki_shampine_3", "dormand_prince_5")
@@ -70,7 +73,8 @@ BUILTIN = {
                               "arkode:dormand_prince_5:1e-4"]},
 }
 DEFAULT_PLAN = ["sod", "sedov"]
-QUICK = {"scene": "sod", "resolutions": [64, 128, 256], "kernels": [("cubic_spline", "1.2")],
+QUICK = {"scene": "sod", "resolutions": [64, 128, 256],
+         "kernels": [("cubic_spline", DEFAULT_ETA)],
          "integrators": ["leapfrog", "arkode:bogacki_shampine_3:1e-3"], "repeats": 1}
 # Keys the sweep sets itself; --set may not override them.
 SWEPT_KEYS = {"problem.resolution", "problem.dimension", "kernel.name", "kernel.eta",
@@ -112,12 +116,13 @@ def parse_kernel(spec):
     name, _, eta = spec.partition(":")
     if not re.fullmatch(r"[a-z0-9_]+", name):
         raise UsageError(f"--kernels: '{spec}' is not NAME or NAME:ETA")
-    if eta:
+    if eta and eta != DEFAULT_ETA:
         try:
             if not float(eta) > 0:
                 raise ValueError
         except ValueError:
-            raise UsageError(f"--kernels: the eta in '{spec}' must be a positive number")
+            raise UsageError(
+                f"--kernels: the eta in '{spec}' must be a positive number or '{DEFAULT_ETA}'")
     return name, eta or None
 
 
@@ -158,9 +163,11 @@ def build_parser():
   (16x in N) with every kernel and integrator below, and Sedov in 2D at 32 48 64
   with leapfrog, arkode:bogacki_shampine_3:1e-4 and arkode:dormand_prince_5:1e-4.
   The Sedov sweep is skipped, with a message, if there is no scene 'sedov'.
-  Kernels: cubic_spline:1.2 quintic_spline:1.0 wendland_c4:1.5 (Phantom's hfact).
+  Kernels: cubic_spline:default quintic_spline:default wendland_c4:default, each
+  at its default eta for the sweep's dimension (sph kernels); the eta used is in
+  the results.
   Integrators: leapfrog, arkode:{bogacki_shampine_3,dormand_prince_5}:{1e-3,1e-4,1e-5}.
-  --quick: Sod 1D at 64 128 256, cubic_spline:1.2, leapfrog and
+  --quick: Sod 1D at 64 128 256, cubic_spline:default, leapfrog and
   arkode:bogacki_shampine_3:1e-3, one repeat (seconds).
 
 examples:
@@ -183,7 +190,9 @@ examples:
     parser.add_argument("--resolutions", nargs="+", metavar="N",
                         help="values of problem.resolution (space or comma separated)")
     parser.add_argument("--kernels", nargs="+", metavar="NAME[:ETA]",
-                        help="kernels with their eta, e.g. cubic_spline:1.2")
+                        help="kernels with their eta, e.g. cubic_spline:1.2; ETA 'default': "
+                             "the kernel's default for the dimension (sph kernels); no ETA: "
+                             "the scene's kernel.eta, else that default")
     parser.add_argument("--integrators", nargs="+", metavar="SPEC",
                         help="'leapfrog' or 'arkode:METHOD:RTOL', "
                              "e.g. arkode:dormand_prince_5:1e-4")
@@ -247,6 +256,31 @@ def make_plan(args):
             raise UsageError(f"--resolutions is needed for scene '{scene}'")
         plan.append(sweep)
     return plan, repeats
+
+
+def resolve_default_etas(sph, plan):
+    """Replace each NAME:default kernel's eta by the kernel's default for the
+    sweep's dimension, from `sph kernels --format json`. Where the dimension is
+    the scene's own (not known here), or sph does not know the kernel, the eta
+    is left out: the run gets the scene's kernel.eta, else that default, or
+    sph's message."""
+    defaults = {}
+    if any(s["dimension"] and DEFAULT_ETA in dict(s["kernels"]).values() for s in plan):
+        result = subprocess.run([sph, "kernels", "--format", "json"], capture_output=True,
+                                text=True)
+        if result.returncode != 0:
+            raise UsageError(f"sph kernels exited {result.returncode}: "
+                             f"{last_line(result.stderr)}")
+        defaults = {(k["name"], k["dimension"]): float(k["default_eta"])
+                    for k in json.loads(result.stdout)}
+    for sweep in plan:
+        resolved = []
+        for name, eta in sweep["kernels"]:
+            if eta == DEFAULT_ETA:
+                default = defaults.get((name, sweep["dimension"]))
+                eta = repr(default) if default is not None else None
+            resolved.append((name, eta))
+        sweep["kernels"] = resolved
 
 
 # ---------------------------------------------------------------- settings
@@ -907,6 +941,7 @@ def main(argv):
         if not (os.path.isfile(args.sph) and os.access(args.sph, os.X_OK)):
             raise UsageError(f"no sph binary at {args.sph} (build it, or pass --sph PATH)")
         plan, repeats = make_plan(args)
+        resolve_default_etas(args.sph, plan)
         os.makedirs(args.out, exist_ok=True)
         settings, skipped, elapsed = run_sweeps(args, plan, repeats)
     except UsageError as e:

@@ -1,8 +1,9 @@
 // tools/accuracy_cost --quick, run as a user would: Sod in 1D at resolutions
-// 64, 128 and 256 with the cubic spline, leapfrog and one ARKODE setting. The
-// errors it tabulates come from `sph compare` against the exact Riemann
-// solution, so the check is against that solution, not stored numbers: every
-// error is finite and the density error falls as the resolution rises.
+// 64, 128 and 256 with the cubic spline at its default eta, leapfrog and one
+// ARKODE setting. The errors it tabulates come from `sph compare` against the
+// exact Riemann solution, so the check is against that solution, not stored
+// numbers: every error is finite and the density error falls as the
+// resolution rises.
 // Skipped when no Python here can import h5py, numpy and matplotlib (exit 77).
 #include <gtest/gtest.h>
 #include <sys/wait.h>
@@ -166,7 +167,9 @@ TEST_F(AccuracyCost, CsvHasTheDocumentedColumnsAndOneRowPerSetting) {
     EXPECT_EQ(row.at("scene"), "sod");
     EXPECT_EQ(row.at("dimension"), "1");
     EXPECT_EQ(row.at("kernel"), "cubic_spline");
-    EXPECT_EQ(to_number(row.at("eta")), 1.2);
+    // cubic_spline:default, resolved by the tool to the kernel's 1D default (sph kernels)
+    // and recorded as the eta the run used.
+    EXPECT_EQ(to_number(row.at("eta")), 1.05);
     EXPECT_EQ(row.at("repeats"), "1");
     ++per_integrator[row.at("integrator") + " " + row.at("method") + " " + row.at("rtol")];
     for (const char* column : {"L1_density", "L1_velocity", "L1_pressure", "energy_error",
