@@ -833,6 +833,9 @@ def add_legends(ax, keys, styles, kernel_notes=None, extra=()):
     first = ax.legend(handles=kernel_handles, title="kernel (colour)", loc="upper left",
                       bbox_to_anchor=(1.01, 1.0), fontsize=8, title_fontsize=8, frameon=False)
     ax.add_artist(first)
+    # add_artist clips to the axes, which would crop this legend out of the
+    # tight bounding box of the saved figure (long labels were cut off).
+    first.set_clip_on(False)
     ax.legend(handles=integrator_handles + list(extra), title="integrator (marker)",
               loc="upper left", bbox_to_anchor=(1.01, 0.55), fontsize=8, title_fontsize=8,
               frameon=False)
