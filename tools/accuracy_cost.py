@@ -664,11 +664,18 @@ def table(header, lines):
 
 
 def sph_version(sph):
+    """'sph 0.1.0 (git c6a4561a3a35)': the first line of `sph --version` and the
+    revision from its 'git_revision:' line (the other lines would break the list)."""
     try:
         result = subprocess.run([sph, "--version"], capture_output=True, text=True)
-        return result.stdout.strip() or "unknown"
     except OSError:
         return "unknown"
+    lines = result.stdout.strip().splitlines()
+    if not lines:
+        return "unknown"
+    revision = next((line.partition(":")[2].strip() for line in lines[1:]
+                     if line.startswith("git_revision:")), "")
+    return lines[0].strip() + (f" (git {revision[:12]})" if revision else "")
 
 
 def sweep_title(rows, sweep):
