@@ -197,10 +197,20 @@ std::filesystem::path find_scene_file(const std::string& name_or_path) {
 
 namespace {
 
+// Writes a default into [section] unless the key is there: the resolved
+// scene (dry run, scene.toml, snapshots) then shows the value used. A section
+// that is not a table is left for the validation to report.
+template <class Value>
+void insert_default(toml::table& document, const std::string& section, const std::string& key,
+                    const Value& value) {
+  if (!document.contains(section)) document.insert(section, toml::table{});
+  toml::table* table = document[section].as_table();
+  if (table && !table->contains(key)) table->insert(key, value);
+}
+
 // A scene that names no kernel.eta gets the kernel's default for its
-// dimension, written into the document so that the resolved scene (dry run,
-// scene.toml, snapshots) shows the value used. Invalid names or dimensions are
-// left for the validation to report.
+// dimension. Invalid names or dimensions are left for the validation to
+// report.
 void fill_default_eta(toml::table& document) {
   if (document.at_path("kernel.eta")) return;
   const std::string kernel = document.at_path("kernel.name").value_or(std::string{"cubic_spline"});
@@ -209,33 +219,22 @@ void fill_default_eta(toml::table& document) {
   if (dimension < 1 || dimension > 3 ||
       std::find(names.begin(), names.end(), kernel) == names.end())
     return;
-  toml::table* table = document["kernel"].as_table();
-  if (!table) {
-    if (document.contains("kernel")) return;  // not a table: validation says so
-    document.insert("kernel", toml::table{});
-    table = document["kernel"].as_table();
-  }
-  table->insert("eta", Kernel::default_eta(kernel, static_cast<int>(dimension)));
+  insert_default(document, "kernel", "eta",
+                 Kernel::default_eta(kernel, static_cast<int>(dimension)));
 }
 
-// The keys whose default the generator chooses by dimension and kernel (the
-// shock tube's kernel and lattice), written into the document as
-// fill_default_eta does, before it: the eta follows the kernel.
+// The keys whose default the generator chooses by dimension (the shock
+// tube's kernel), filled before fill_default_eta: the eta follows the kernel.
 void fill_generator_defaults(toml::table& document) {
   const std::string generator = document.at_path("problem.generator").value_or(std::string{});
   const std::int64_t dimension = document.at_path("problem.dimension").value_or(std::int64_t{1});
   if (dimension < 1 || dimension > 3) return;  // validation says what is wrong
-  const std::string kernel = document.at_path("kernel.name").value_or(std::string{});
-  for (const auto& g : problem_generators()) {
-    if (g.name != generator || !g.scene_defaults) continue;
-    for (const auto& [path, value] : g.scene_defaults(static_cast<int>(dimension), kernel)) {
-      if (document.at_path(path)) continue;
-      const std::size_t dot = path.find('.');
-      const std::string section = path.substr(0, dot), key = path.substr(dot + 1);
-      if (!document.contains(section)) document.insert(section, toml::table{});
-      if (toml::table* table = document[section].as_table()) table->insert(key, value);
-    }
-  }
+  for (const auto& g : problem_generators())
+    if (g.name == generator && g.scene_defaults)
+      for (const auto& [path, value] : g.scene_defaults(static_cast<int>(dimension))) {
+        const std::size_t dot = path.find('.');
+        insert_default(document, path.substr(0, dot), path.substr(dot + 1), value);
+      }
 }
 
 Scene resolve(toml::table document, const std::string& name, const std::string& source,

@@ -60,12 +60,10 @@ struct ProblemGenerator {
   Comparison (*compare_2d)(const Scene&, const Particles<2>&, const Domain<2>&, double) = nullptr;
   Comparison (*compare_3d)(const Scene&, const Particles<3>&, const Domain<3>&, double) = nullptr;
   ExactProfile (*profile)(const Scene&, double time, int samples) = nullptr;
-  // String keys whose default this generator chooses by dimension and
-  // kernel, as (key path, value); `kernel` is the scene's kernel.name, or ""
-  // when it names none. A scene that names none of these keys gets them,
+  // String keys whose default this generator chooses by dimension, as
+  // (section.key, value). A scene that names none of these keys gets them,
   // written into it like kernel.eta, so the resolved scene shows what is used.
-  std::vector<std::pair<std::string, std::string>> (*scene_defaults)(
-      int dimension, const std::string& kernel) = nullptr;
+  std::vector<std::pair<std::string, std::string>> (*scene_defaults)(int dimension) = nullptr;
 };
 
 // Fills a ProblemGenerator from a struct with static members name,

@@ -262,8 +262,7 @@ struct ShockTube {
   // tube gets"). With the cubic spline on bcc the jump levels off near -1.3%
   // in 2D and grows in 3D (-0.25%, -0.97% at resolution 192, 384); with the
   // quintic it falls to 0.02% in 2D and stays within 0.35% in 3D up to 768.
-  static std::vector<std::pair<std::string, std::string>> scene_defaults(int dimension,
-                                                                         const std::string&) {
+  static std::vector<std::pair<std::string, std::string>> scene_defaults(int dimension) {
     if (dimension == 1) return {};
     return {{"kernel.name", "quintic_spline"}};
   }
