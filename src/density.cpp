@@ -48,9 +48,11 @@ struct Candidates {
 
 // Gather radius / support: h changes by well under this between steps.
 constexpr double kGatherMargin = 1.05;
-// Cell side / smallest gather radius: cells of half the radius (5^D of them
-// searched) visit fewer candidates than 3^D cells of the full radius.
-constexpr double kCellFraction = 0.5;
+// Cell side / smallest gather radius. Cells of the full radius (3^D searched)
+// visit about twice the candidates of cells of half the radius (5^D), but in
+// runs twice as long: with the distance loop in whole vectors the runs'
+// overhead costs more than the extra candidates (3D Sod 8%, Sedov 4% faster).
+constexpr double kCellFraction = 1.0;
 
 struct ParticleResult {
   Outcome outcome = Outcome::converged;
@@ -109,17 +111,26 @@ void gather(const CellList<D>& cells, const Particles<D>& p, const MinimumImage<
   cells.for_each_range(xi, radius, [&](std::int64_t a, std::int64_t b) {
     const int len = static_cast<int>(b - a);
     out.ensure(static_cast<std::size_t>(n + len) + kLanes);
-    if (out.run.size() < static_cast<std::size_t>(len)) out.run.resize(2 * len);
+    const int whole = padded_to_lanes(len);
+    if (out.run.size() < static_cast<std::size_t>(whole)) out.run.resize(2 * whole);
     double* run = out.run.data();
-#pragma omp simd
-    for (int t = 0; t < len; ++t) {
-      double r2 = 0.0;
+    // Whole vectors, reading up to kLanes - 1 entries past the run (the
+    // coordinates are padded; keep_within ignores them): runs hold about ten
+    // particles, and a scalar remainder loop was most of the search's time.
+    static_assert(CellList<D>::kCoordinatePadding >= kLanes);
+    // Axis by axis, so that each inner loop is a plain stream the compiler
+    // vectorises (the same sums, in the same order, as r² over k per entry).
+    for (int t0 = 0; t0 < len; t0 += kLanes)
       for (int k = 0; k < D; ++k) {
-        const double d = image(xi[k] - x[k][a + t], k);
-        r2 += d * d;
+        const double* xk = x[k] + a + t0;
+        const double c = xi[k], half = image.half[k], length = image.length[k];
+        double* r2 = run + t0;
+#pragma omp simd
+        for (int l = 0; l < kLanes; ++l) {
+          const double d = MinimumImage<D>::wrap(c - xk[l], half, length);
+          r2[l] = (k == 0 ? 0.0 : r2[l]) + d * d;
+        }
       }
-      run[t] = r2;
-    }
     n += keep_within(run, order + a, len, r2_max, self, out.r.data() + n, out.j.data() + n);
   });
   out.ensure(static_cast<std::size_t>(padded_to_lanes(n)));

@@ -71,9 +71,11 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
   std::vector<std::int64_t> fill(start_.begin(), start_.end() - 1);
   for (Eigen::Index i = 0; i < n; ++i) sorted_[fill[cell_of_[i]]++] = static_cast<std::int32_t>(i);
   size_ = n;
-  sorted_position_.resize(static_cast<std::size_t>(D) * n);
+  const Eigen::Index stride = n + kCoordinatePadding;
+  sorted_position_.assign(static_cast<std::size_t>(D) * stride, 0.0);
   for (int k = 0; k < D; ++k)
-    for (Eigen::Index s = 0; s < n; ++s) sorted_position_[k * n + s] = positions(k, sorted_[s]);
+    for (Eigen::Index s = 0; s < n; ++s)
+      sorted_position_[k * stride + s] = positions(k, sorted_[s]);
 }
 
 void symmetric_from_gathered(const NeighbourList& g, NeighbourList& list) {

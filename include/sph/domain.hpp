@@ -65,9 +65,14 @@ struct MinimumImage {
       half[k] = domain.periodic(k) ? 0.5 * length[k] : std::numeric_limits<double>::infinity();
     }
   }
-  // Component k of a difference of positions, wrapped.
-  double operator()(double d, int k) const {
-    return d > half[k] ? d - length[k] : (d < -half[k] ? d + length[k] : d);
+  // Component k of a difference of positions, wrapped. Written as one
+  // subtraction of a selected shift (d - (-L) is d + L exactly) so that loops
+  // calling it vectorise; nested selects of d - L, d + L and d did not.
+  double operator()(double d, int k) const { return wrap(d, half[k], length[k]); }
+  // The same with the axis's half and length in hand (hoisted out of a loop).
+  static double wrap(double d, double half, double length) {
+    const double shift = d > half ? length : (d < -half ? -length : 0.0);
+    return d - shift;
   }
 };
 

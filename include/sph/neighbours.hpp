@@ -135,8 +135,13 @@ class CellList {
     }
   }
 
-  // Axis k of the particles' positions, in cell order (a copy made by build).
-  const double* sorted_coordinate(int k) const { return sorted_position_.data() + k * size_; }
+  // Axis k of the particles' positions, in cell order (a copy made by build),
+  // followed by kCoordinatePadding zeros: a loop over a run may read whole
+  // vectors past its end (see the density search) without a scalar remainder.
+  static constexpr int kCoordinatePadding = 8;
+  const double* sorted_coordinate(int k) const {
+    return sorted_position_.data() + k * (size_ + kCoordinatePadding);
+  }
 
   // Particle indices in cell order: iterating particles in this order keeps
   // neighbouring particles close in cache.
@@ -174,7 +179,7 @@ class CellList {
   double radius_limit_ = 0.0;
   std::vector<std::int64_t> start_;
   std::vector<std::int32_t> sorted_;
-  std::vector<double> sorted_position_;  // axis by axis, each in cell order
+  std::vector<double> sorted_position_;  // axis by axis, each in cell order and padded
   std::int64_t size_ = 0;
   std::vector<std::int64_t> cell_of_;
 };
