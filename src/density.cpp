@@ -54,6 +54,12 @@ constexpr double kGatherMargin = 1.05;
 // overhead costs more than the extra candidates (3D Sod 8%, Sedov 4% faster).
 constexpr double kCellFraction = 1.0;
 
+// One entry of a gather list being built: the neighbour and its distance.
+struct GatherEntry {
+  std::int32_t j;
+  double r;
+};
+
 struct ParticleResult {
   Outcome outcome = Outcome::converged;
   double h = 0, rho = 0, omega = 1, lo = 0, hi = 0;
@@ -281,14 +287,18 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
   // particles it solved; they are assembled in particle order afterwards, so
   // the result does not depend on the thread count.
   std::vector<ParticleResult> results(n);
-  std::vector<std::vector<std::int32_t>> thread_lists(omp_get_max_threads());
+  // The buffers outlive the call (one per thread, reused): tens of MB
+  // allocated afresh each evaluation cost more in page faults than the pass.
+  static thread_local std::vector<GatherEntry> buffer;
+  std::vector<std::vector<GatherEntry>*> thread_lists(omp_get_max_threads());
   std::vector<std::int64_t> list_start(gathered ? n : 0);
   std::vector<int> list_thread(gathered ? n : 0);
   std::vector<std::int32_t> list_count(gathered ? n : 0);
 #pragma omp parallel
   {
     Candidates candidates;
-    std::vector<std::int32_t>& own = thread_lists[omp_get_thread_num()];
+    std::vector<GatherEntry>& own = buffer;
+    thread_lists[omp_get_thread_num()] = &own;
     own.clear();
 #pragma omp for schedule(dynamic, 64)
     for (Eigen::Index i = 0; i < n; ++i) {  // row i: particle active.index(i)
@@ -299,8 +309,9 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
         list_start[i] = static_cast<std::int64_t>(own.size());
         const double reach = support * results[i].h;
         for (int s = 0; s < candidates.count; ++s)
-          if (candidates.r[s] < reach) own.push_back(candidates.j[s]);
-        std::sort(own.begin() + list_start[i], own.end());
+          if (candidates.r[s] < reach) own.push_back({candidates.j[s], candidates.r[s]});
+        std::sort(own.begin() + list_start[i], own.end(),
+                  [](const GatherEntry& a, const GatherEntry& b) { return a.j < b.j; });
         list_count[i] = static_cast<std::int32_t>(own.size() - list_start[i]);
       }
     }
@@ -310,11 +321,16 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
     for (Eigen::Index i = 0; i < n; ++i)
       gathered->offset[i + 1] = gathered->offset[i] + list_count[i];
     gathered->index.resize(gathered->offset[n]);
+    gathered->distance.resize(gathered->offset[n]);
+    gathered->radius.resize(n);
 #pragma omp parallel for schedule(static)
     for (Eigen::Index i = 0; i < n; ++i) {
-      const auto& own = thread_lists[list_thread[i]];
-      std::copy(own.begin() + list_start[i], own.begin() + list_start[i] + list_count[i],
-                gathered->index.begin() + gathered->offset[i]);
+      const GatherEntry* own = thread_lists[list_thread[i]]->data() + list_start[i];
+      for (std::int32_t c = 0; c < list_count[i]; ++c) {
+        gathered->index[gathered->offset[i] + c] = own[c].j;
+        gathered->distance[gathered->offset[i] + c] = own[c].r;
+      }
+      gathered->radius[i] = support * results[i].h;  // the reach the entries were kept by
     }
   }
   for (Eigen::Index k = 0; k < n; ++k) {

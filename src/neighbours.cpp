@@ -78,54 +78,108 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
       sorted_position_[k * stride + s] = positions(k, sorted_[s]);
 }
 
-void symmetric_from_gathered(const NeighbourList& g, NeighbourList& list) {
-  const auto n = static_cast<Eigen::Index>(g.offset.size()) - 1;
-  const std::vector<std::int64_t>& gather_offset = g.offset;
-  const std::vector<std::int32_t>& gathered = g.index;
-  list.offset.assign(n + 1, 0);
-  std::vector<std::int32_t> counts(n, 0);
-  // The transpose: i is in j's list when r < H h_j. Filling j in
-  //    increasing order leaves every transposed list sorted.
-  std::vector<std::int64_t> reverse_offset(n + 1, 0);
-  for (std::int32_t j : gathered) ++reverse_offset[j + 1];
-  for (Eigen::Index i = 0; i < n; ++i) reverse_offset[i + 1] += reverse_offset[i];
-  std::vector<std::int32_t> reversed(gathered.size());
-  {
-    std::vector<std::int64_t> fill(reverse_offset.begin(), reverse_offset.end() - 1);
-    for (Eigen::Index j = 0; j < n; ++j)
-      for (std::int64_t s = gather_offset[j]; s < gather_offset[j + 1]; ++s)
-        reversed[fill[gathered[s]]++] = static_cast<std::int32_t>(j);
-  }
-  // The union of the two sorted lists, per particle.
-  auto merge = [&](Eigen::Index i, auto&& take) {
-    std::int64_t a = gather_offset[i], a_end = gather_offset[i + 1];
-    std::int64_t b = reverse_offset[i], b_end = reverse_offset[i + 1];
-    while (a < a_end || b < b_end) {
-      std::int32_t next;
-      if (b == b_end || (a < a_end && gathered[a] < reversed[b])) {
-        next = gathered[a++];
-      } else if (a == a_end || reversed[b] < gathered[a]) {
-        next = reversed[b++];
-      } else {
-        next = gathered[a++];
-        ++b;
-      }
-      take(next);
+namespace {
+
+// Calls take(j) for the union of two increasing sequences, each j once.
+template <class Take>
+void merge_sorted(const std::int32_t* a, const std::int32_t* a_end, const std::int32_t* b,
+                  const std::int32_t* b_end, Take&& take) {
+  while (a < a_end || b < b_end) {
+    if (b == b_end || (a < a_end && *a < *b)) {
+      take(*a++);
+    } else if (a == a_end || *b < *a) {
+      take(*b++);
+    } else {
+      take(*a++);
+      ++b;
     }
+  }
+}
+
+// Each row i of `list` is the union of row i of `own` and row i of `added`
+// (both sorted): the offsets from one counting pass, then the rows filled.
+void fill_unions(const NeighbourList& own, const std::vector<std::int64_t>& added_offset,
+                 const std::vector<std::int32_t>& added, NeighbourList& list) {
+  const auto n = static_cast<Eigen::Index>(own.offset.size()) - 1;
+  auto row = [&](Eigen::Index i, auto&& take) {
+    merge_sorted(own.index.data() + own.offset[i], own.index.data() + own.offset[i + 1],
+                 added.data() + added_offset[i], added.data() + added_offset[i + 1], take);
   };
+  std::vector<std::int32_t> counts(n, 0);
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < n; ++i) {
     std::int32_t c = 0;
-    merge(i, [&](std::int32_t) { ++c; });
+    row(i, [&](std::int32_t) { ++c; });
     counts[i] = c;
   }
+  list.offset.assign(n + 1, 0);
   for (Eigen::Index i = 0; i < n; ++i) list.offset[i + 1] = list.offset[i] + counts[i];
   list.index.resize(list.offset[n]);
+  list.distance.clear();
+  list.radius.clear();
 #pragma omp parallel for schedule(dynamic, 64)
   for (Eigen::Index i = 0; i < n; ++i) {
     std::int64_t at = list.offset[i];
-    merge(i, [&](std::int32_t j) { list.index[at++] = j; });
+    row(i, [&](std::int32_t j) { list.index[at++] = j; });
   }
+}
+
+// The transpose of the whole list: i is in j's list when r < H h_j.
+// Filling j in increasing order leaves every transposed row sorted.
+void transpose(const NeighbourList& g, std::vector<std::int64_t>& offset,
+               std::vector<std::int32_t>& index) {
+  const auto n = static_cast<Eigen::Index>(g.offset.size()) - 1;
+  offset.assign(n + 1, 0);
+  for (std::int32_t j : g.index) ++offset[j + 1];
+  for (Eigen::Index i = 0; i < n; ++i) offset[i + 1] += offset[i];
+  index.resize(g.index.size());
+  std::vector<std::int64_t> fill(offset.begin(), offset.end() - 1);
+  for (Eigen::Index j = 0; j < n; ++j)
+    for (std::int64_t s = g.offset[j]; s < g.offset[j + 1]; ++s)
+      index[fill[g.index[s]]++] = static_cast<std::int32_t>(j);
+}
+
+// The entries (i in row j) that row i lacks, r_ij >= radius[i], as rows of
+// their own: found in parallel, then sorted by (i, j), so the result does
+// not depend on the thread count.
+void beyond_own_radius(const NeighbourList& g, std::vector<std::int64_t>& offset,
+                       std::vector<std::int32_t>& index) {
+  const auto n = static_cast<Eigen::Index>(g.offset.size()) - 1;
+  std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> found(omp_get_max_threads());
+#pragma omp parallel
+  {
+    auto& own = found[omp_get_thread_num()];
+    own.clear();
+#pragma omp for schedule(static)
+    for (Eigen::Index j = 0; j < n; ++j)
+      for (std::int64_t s = g.offset[j]; s < g.offset[j + 1]; ++s) {
+        const std::int32_t i = g.index[s];
+        if (!(g.distance[s] < g.radius[i])) own.emplace_back(i, static_cast<std::int32_t>(j));
+      }
+  }
+  std::vector<std::pair<std::int32_t, std::int32_t>> all;
+  for (const auto& f : found) all.insert(all.end(), f.begin(), f.end());
+  std::sort(all.begin(), all.end());
+  offset.assign(n + 1, 0);
+  for (const auto& [i, j] : all) ++offset[i + 1];
+  for (Eigen::Index i = 0; i < n; ++i) offset[i + 1] += offset[i];
+  index.resize(all.size());
+  for (std::size_t k = 0; k < all.size(); ++k) index[k] = all[k].second;
+}
+
+}  // namespace
+
+void symmetric_from_gathered(const NeighbourList& g, NeighbourList& list) {
+  std::vector<std::int64_t> added_offset;
+  std::vector<std::int32_t> added;
+  const bool with_distances =
+      g.distance.size() == g.index.size() && g.radius.size() + 1 == g.offset.size();
+  if (with_distances) {
+    beyond_own_radius(g, added_offset, added);
+  } else {
+    transpose(g, added_offset, added);
+  }
+  fill_unions(g, added_offset, added, list);
 }
 
 template <int D>

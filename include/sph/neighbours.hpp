@@ -24,6 +24,13 @@ namespace sph {
 struct NeighbourList {
   std::vector<std::int64_t> offset{0};
   std::vector<std::int32_t> index;
+  // Optional, filled by the density pass for its gather lists (empty
+  // otherwise): each entry's distance r_ij, and each row's gather radius,
+  // the row holding exactly the j with r_ij < radius[i]. With them
+  // symmetric_from_gathered finds the few entries a row lacks without
+  // transposing the whole list.
+  std::vector<double> distance;
+  std::vector<double> radius;
 
   std::int64_t count(Eigen::Index i) const { return offset[i + 1] - offset[i]; }
   std::int64_t total() const { return offset.back(); }
@@ -189,7 +196,10 @@ class CellList {
 // index), e.g. the ones the density pass found: the union of the lists and
 // their transpose, so no particle searches further than its own H h_i, and
 // no search at all here. Each particle's neighbours are in increasing index
-// order; deterministic for any thread count.
+// order; deterministic for any thread count. With the gather lists'
+// distances and radii (as the density pass gives them) only the entries
+// beyond a row's own radius are moved: i is in j's row with r_ij >=
+// radius[i] (j has the larger h), rare where h varies smoothly.
 void symmetric_from_gathered(const NeighbourList& gathered, NeighbourList& list);
 
 // The symmetric list of the active particles only: row k holds the j

@@ -113,6 +113,32 @@ void expect_matches_brute_force(const VecArray<D>& x, const ScalarArray& h, cons
   NeighbourList from_gathered;
   sph::symmetric_from_gathered(brute_gather, from_gathered);
   EXPECT_EQ(sorted_sets(from_gathered, n), expected_symmetric) << "symmetric_from_gathered";
+  {
+    // The same gather lists with their distances and radii, as the density
+    // pass gives them: only the entries beyond a row's own radius move, and
+    // the result is the transpose's, entry for entry.
+    NeighbourList with_distances;
+    with_distances.radius.resize(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      with_distances.radius[i] = kSupport * h[i];
+      for (Eigen::Index j = 0; j < n; ++j) {
+        const double r = domain.separation(x.col(i), x.col(j)).norm();
+        if (j != i && r < with_distances.radius[i]) {
+          with_distances.index.push_back(static_cast<std::int32_t>(j));
+          with_distances.distance.push_back(r);
+        }
+      }
+      with_distances.offset.push_back(static_cast<std::int64_t>(with_distances.index.size()));
+    }
+    NeighbourList without = with_distances, by_transpose, by_distance;
+    without.distance.clear();
+    without.radius.clear();
+    sph::symmetric_from_gathered(without, by_transpose);
+    sph::symmetric_from_gathered(with_distances, by_distance);
+    EXPECT_EQ(sorted_sets(by_transpose, n), expected_symmetric) << "symmetric_from_gathered";
+    EXPECT_EQ(by_distance.offset, by_transpose.offset) << "symmetric_from_gathered, distances";
+    EXPECT_EQ(by_distance.index, by_transpose.index) << "symmetric_from_gathered, distances";
+  }
   std::int64_t pairs = 0;
   for (const IndexSets::value_type& set : expected_symmetric)
     pairs += static_cast<std::int64_t>(set.size());
