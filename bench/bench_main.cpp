@@ -2,9 +2,11 @@
 // eta = 1.2: about 58 neighbours within H h):
 //
 //   BM_CellListBuild/N/threads        CellList::build
-//   BM_DensityPass/N/threads          compute_density from converged h (the
+//   BM_DensityPass<false>/N/threads   compute_density from converged h (the
 //                                     steady state of a run: h is restored
 //                                     before every iteration)
+//   BM_DensityPass<true>/N/threads    the same with kept candidate lists
+//                                     (GatherCache), all of them reused
 //   BM_SymmetricNeighbours/N/threads  build_symmetric_neighbours
 //   BM_SymmetricFromGathered/N/threads  symmetric_from_gathered (the list
 //                                     RightHandSide uses) from the density
@@ -104,11 +106,23 @@ void BM_CellListBuild(benchmark::State& state) {
   per_particle_counters(state, p.size(), total_ns);
 }
 
+// With kept = true the pass keeps candidate lists (density.list_skin = 0.15,
+// the scenes' default) and reuses them: the particles stand still, so after
+// the untimed first pass every pass reuses every list.
+template <bool kept>
 void BM_DensityPass(benchmark::State& state) {
   set_threads(state);
   const Lattice& l = lattice(static_cast<int>(state.range(0)));
   Particles<3> p = l.particles;
   CellList<3> cells;
+  DensitySettings settings;
+  GatherCache<3> cache;
+  GatherCache<3>* use = nullptr;
+  if constexpr (kept) {
+    settings.list_skin = 0.15;
+    use = &cache;
+    compute_density(p, l.domain, l.kernel, settings, cells, nullptr, nullptr, use);
+  }
   std::int64_t evaluations = 0, iterations = 0;
   double total_ns = 0.0;
   for (auto _ : state) {
@@ -117,7 +131,7 @@ void BM_DensityPass(benchmark::State& state) {
     state.ResumeTiming();
     const auto start = std::chrono::steady_clock::now();
     const DensityStatistics stats =
-        compute_density(p, l.domain, l.kernel, DensitySettings{}, cells);
+        compute_density(p, l.domain, l.kernel, settings, cells, nullptr, nullptr, use);
     total_ns += elapsed_ns(start);
     evaluations += stats.kernel_evaluations;
     iterations += stats.iterations;
@@ -262,8 +276,10 @@ void large(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_CellListBuild)->Apply(small_and_medium);
 BENCHMARK(BM_CellListBuild)->Apply(large);
-BENCHMARK(BM_DensityPass)->Apply(small_and_medium);
-BENCHMARK(BM_DensityPass)->Apply(large);
+BENCHMARK_TEMPLATE(BM_DensityPass, false)->Apply(small_and_medium);
+BENCHMARK_TEMPLATE(BM_DensityPass, false)->Apply(large);
+BENCHMARK_TEMPLATE(BM_DensityPass, true)->Apply(small_and_medium);
+BENCHMARK_TEMPLATE(BM_DensityPass, true)->Apply(large);
 BENCHMARK(BM_SymmetricNeighbours)->Apply(small_and_medium);
 BENCHMARK(BM_SymmetricFromGathered)->Apply(small_and_medium);
 BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::none)->Apply(small_and_medium);

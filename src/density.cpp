@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "sph/lanes.hpp"
@@ -35,7 +36,9 @@ struct Candidates {
   std::vector<double> r, m;
   std::vector<std::int32_t> j;
   std::vector<double> run;  // r² over one run of cells, before the test
-  int count = 0;            // real entries; the arrays hold padded_to_lanes(count)
+  std::vector<std::pair<std::int32_t, double>> sorting;  // for sort_by_index
+  std::vector<double> stream;                            // a kept list's coordinates
+  int count = 0;  // real entries; the arrays hold padded_to_lanes(count)
 
   void ensure(std::size_t n) {
     if (r.size() >= n) return;
@@ -102,43 +105,43 @@ inline int keep_within(const double* r2, const std::int32_t* j, int len, double 
   return n;
 }
 
-// The j != i within `radius` of particle i, from the cells' runs: r² in a
-// vector loop, keep_within, then the square roots and masses in vector loops.
+// Appends to `out` (which holds n entries) the j != self among entries
+// [a, a + len) of coordinate arrays x (axis by axis) and indices `order`
+// that lie within sqrt(r2_max) of xi, and returns the new count; r² is
+// stored, not r. The arrays must be readable kLanes - 1 entries past the
+// end. Out of line, so that the cells' search and a kept list (GatherCache)
+// compute every r² with the same instructions, bit for bit.
 template <int D>
-void gather(const CellList<D>& cells, const Particles<D>& p, const MinimumImage<D>& image,
-            Eigen::Index i, double radius, Candidates& out) {
-  const Vec<D> xi = p.position.col(i);
-  const double r2_max = radius * radius;
-  std::array<const double*, D> x;
-  for (int k = 0; k < D; ++k) x[k] = cells.sorted_coordinate(k);
-  const std::int32_t* order = cells.order().data();
-  const std::int32_t self = static_cast<std::int32_t>(i);
-  int n = 0;
-  cells.for_each_range(xi, radius, [&](std::int64_t a, std::int64_t b) {
-    const int len = static_cast<int>(b - a);
-    out.ensure(static_cast<std::size_t>(n + len) + kLanes);
-    const int whole = padded_to_lanes(len);
-    if (out.run.size() < static_cast<std::size_t>(whole)) out.run.resize(2 * whole);
-    double* run = out.run.data();
-    // Whole vectors, reading up to kLanes - 1 entries past the run (the
-    // coordinates are padded; keep_within ignores them): runs hold about ten
-    // particles, and a scalar remainder loop was most of the search's time.
-    static_assert(CellList<D>::kCoordinatePadding >= kLanes);
-    // Axis by axis, so that each inner loop is a plain stream the compiler
-    // vectorises (the same sums, in the same order, as r² over k per entry).
-    for (int t0 = 0; t0 < len; t0 += kLanes)
-      for (int k = 0; k < D; ++k) {
-        const double* xk = x[k] + a + t0;
-        const double c = xi[k], half = image.half[k], length = image.length[k];
-        double* r2 = run + t0;
+[[gnu::noinline]] int append_within(const std::array<const double*, D>& x,
+                                    const std::int32_t* order, std::int64_t a, int len,
+                                    const Vec<D>& xi, const MinimumImage<D>& image, double r2_max,
+                                    std::int32_t self, Candidates& out, int n) {
+  out.ensure(static_cast<std::size_t>(n + len) + kLanes);
+  const int whole = padded_to_lanes(len);
+  if (out.run.size() < static_cast<std::size_t>(whole)) out.run.resize(2 * whole);
+  double* run = out.run.data();
+  // Whole vectors, reading up to kLanes - 1 entries past the run (keep_within
+  // ignores them): runs hold a few dozen particles, and a scalar remainder
+  // loop was most of the search's time. Axis by axis, so that each inner
+  // loop is a plain stream the compiler vectorises (the same sums, in the
+  // same order, as r² over k per entry).
+  for (int t0 = 0; t0 < len; t0 += kLanes)
+    for (int k = 0; k < D; ++k) {
+      const double* xk = x[k] + a + t0;
+      const double c = xi[k], half = image.half[k], length = image.length[k];
+      double* r2 = run + t0;
 #pragma omp simd
-        for (int l = 0; l < kLanes; ++l) {
-          const double d = MinimumImage<D>::wrap(c - xk[l], half, length);
-          r2[l] = (k == 0 ? 0.0 : r2[l]) + d * d;
-        }
+      for (int l = 0; l < kLanes; ++l) {
+        const double d = MinimumImage<D>::wrap(c - xk[l], half, length);
+        r2[l] = (k == 0 ? 0.0 : r2[l]) + d * d;
       }
-    n += keep_within(run, order + a, len, r2_max, self, out.r.data() + n, out.j.data() + n);
-  });
+    }
+  return n + keep_within(run, order + a, len, r2_max, self, out.r.data() + n, out.j.data() + n);
+}
+
+// Turns the n kept r² into r, looks up the masses and pads to whole lanes.
+template <int D>
+void finish_candidates(const Particles<D>& p, int n, Candidates& out) {
   out.ensure(static_cast<std::size_t>(padded_to_lanes(n)));
   out.count = n;
   double* r = out.r.data();
@@ -151,6 +154,63 @@ void gather(const CellList<D>& cells, const Particles<D>& p, const MinimumImage<
     m[s] = mass[j[s]];
   }
   for (int s = n; s < padded_to_lanes(n); ++s) r[s] = m[s] = 0.0;
+}
+
+// Puts the first n candidates (r² and j) in increasing j: the order every
+// path gives them in, so the sums do not depend on which path found them.
+inline void sort_by_index(Candidates& out, int n) {
+  auto& pairs = out.sorting;
+  pairs.resize(n);
+  for (int s = 0; s < n; ++s) pairs[s] = {out.j[s], out.r[s]};
+  std::sort(pairs.begin(), pairs.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (int s = 0; s < n; ++s) {
+    out.j[s] = pairs[s].first;
+    out.r[s] = pairs[s].second;
+  }
+}
+
+// The j != i within `radius` of particle i, from the cells' runs, in
+// increasing j.
+template <int D>
+void gather(const CellList<D>& cells, const Particles<D>& p, const MinimumImage<D>& image,
+            Eigen::Index i, double radius, Candidates& out) {
+  static_assert(CellList<D>::kCoordinatePadding >= kLanes);
+  const Vec<D> xi = p.position.col(i);
+  std::array<const double*, D> x;
+  for (int k = 0; k < D; ++k) x[k] = cells.sorted_coordinate(k);
+  const std::int32_t* order = cells.order().data();
+  int n = 0;
+  cells.for_each_range(xi, radius, [&](std::int64_t a, std::int64_t b) {
+    n = append_within<D>(x, order, a, static_cast<int>(b - a), xi, image, radius * radius,
+                         static_cast<std::int32_t>(i), out, n);
+  });
+  sort_by_index(out, n);
+  finish_candidates(p, n, out);
+}
+
+// The same from a kept list (sorted, holding every j within `radius` of i
+// now): the list's coordinates copied into one padded stream, then the same
+// test, so the same entries in the same order as gather().
+template <int D>
+void gather_from_list(const std::vector<std::int32_t>& list, const Particles<D>& p,
+                      const MinimumImage<D>& image, Eigen::Index i, double radius,
+                      Candidates& out) {
+  const int len = static_cast<int>(list.size());
+  auto& stream = out.stream;
+  const std::size_t stride = static_cast<std::size_t>(padded_to_lanes(len) + kLanes);
+  if (stream.size() < D * stride) stream.resize(2 * D * stride);
+  std::array<const double*, D> x;
+  const double* position = p.position.data();
+  for (int k = 0; k < D; ++k) {
+    double* axis = stream.data() + k * stride;
+    for (int t = 0; t < len; ++t) axis[t] = position[D * list[t] + k];
+    for (int t = len; t < len + kLanes; ++t) axis[t] = 0.0;
+    x[k] = axis;
+  }
+  const int n = append_within<D>(x, list.data(), 0, len, p.position.col(i), image, radius * radius,
+                                 static_cast<std::int32_t>(i), out, 0);
+  finish_candidates(p, n, out);
 }
 
 // Σ_j m_j w(q_j) and Σ_j m_j (D w + q w')(q_j), q = r/h, over the
@@ -182,11 +242,130 @@ void kernel_sums(const Kernel& kernel, const Candidates& c, double h_inv, double
   sum_dh = sum_lanes(lane_dh);
 }
 
+// Gather a little beyond the support so that the small changes of h from
+// one step to the next need no new search.
+template <int D>
+double first_radius(const CellList<D>& cells, double support, double h) {
+  return std::min(cells.radius_limit(), kGatherMargin * support * h);
+}
+
+// Starts an epoch of the cache: the positions now, their cells, no lists.
+template <int D>
+void start_epoch(GatherCache<D>& cache, const Particles<D>& p, const Domain<D>& domain,
+                 double cell_size) {
+  cache.reference = p.position;
+  cache.reference_cells.build(cache.reference, domain, cell_size);
+  cache.list.resize(p.size());
+  for (auto& list : cache.list) list.clear();
+  cache.radius.assign(p.size(), 0.0);
+  cache.ready = true;
+  ++cache.epochs;
+}
+
+// Particle i's list: every j within `radius` of it in the epoch's
+// positions, searched like gather() in the epoch's cells (`scratch` is
+// overwritten).
+template <int D>
+void build_list(GatherCache<D>& cache, const MinimumImage<D>& image, Eigen::Index i, double radius,
+                Candidates& scratch) {
+  const CellList<D>& cells = cache.reference_cells;
+  const Vec<D> xi = cache.reference.col(i);
+  std::array<const double*, D> x;
+  for (int k = 0; k < D; ++k) x[k] = cells.sorted_coordinate(k);
+  int n = 0;
+  cells.for_each_range(xi, radius, [&](std::int64_t a, std::int64_t b) {
+    n = append_within<D>(x, cells.order().data(), a, static_cast<int>(b - a), xi, image,
+                         radius * radius, static_cast<std::int32_t>(i), scratch, n);
+  });
+  std::vector<std::int32_t>& list = cache.list[i];
+  list.assign(scratch.j.begin(), scratch.j.begin() + n);
+  std::sort(list.begin(), list.end());
+  cache.radius[i] = radius;
+}
+
+// The guard of GatherCache (density.hpp). Each particle's displacement
+// since the epoch, and per cell the box of its particles' displacements,
+// widened to the cells within `reach` cells for each reach the gather radii
+// need (up to kNearReach; beyond, the box of all). A j within a radius of i
+// has moved relative to i by at most the distance from i's displacement to
+// the farthest corner of that box: zero for a uniform drift, so a streaming
+// gas keeps its lists.
+template <int D>
+class ListGuard {
+ public:
+  ListGuard(const CellList<D>& cells, const Particles<D>& p, const Domain<D>& domain,
+            const VecArray<D>& reference, const std::vector<double>& radii)
+      : cells_(cells), moved_(D, p.size()) {
+    narrowest_ = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < D; ++k) narrowest_ = std::min(narrowest_, cells.cell_width(k));
+    const double lowest = -std::numeric_limits<double>::infinity();
+    // [axis]: per cell, the largest displacement along the axis and the
+    // largest negated one.
+    std::array<std::vector<double>, D> up, down;
+    for (int k = 0; k < D; ++k) {
+      up[k].assign(cells.cell_count(), lowest);
+      down[k].assign(cells.cell_count(), lowest);
+      up_all_[k] = down_all_[k] = lowest;
+    }
+    for (Eigen::Index i = 0; i < p.size(); ++i) {
+      moved_.col(i) = domain.separation(p.position.col(i), reference.col(i));
+      const std::int64_t c = cells.cell_of(i);
+      for (int k = 0; k < D; ++k) {
+        up[k][c] = std::max(up[k][c], moved_(k, i));
+        down[k][c] = std::max(down[k][c], -moved_(k, i));
+        up_all_[k] = std::max(up_all_[k], moved_(k, i));
+        down_all_[k] = std::max(down_all_[k], -moved_(k, i));
+      }
+    }
+    std::array<bool, kNearReach + 1> needed{};
+    for (double radius : radii) {
+      const int reach = reach_of(radius);
+      if (reach <= kNearReach) needed[reach] = true;
+    }
+    for (int reach = 1; reach <= kNearReach; ++reach) {
+      if (!needed[reach]) continue;
+      for (int k = 0; k < D; ++k) {
+        up_near_[reach][k] = cells.neighbourhood_max(up[k], reach);
+        down_near_[reach][k] = cells.neighbourhood_max(down[k], reach);
+      }
+    }
+  }
+
+  // Whether a list of i made at the epoch with `list_radius` holds every j
+  // within `radius` of i now. The box always holds i's own displacement
+  // (its cell is among the cells), so every term is finite.
+  bool covers(Eigen::Index i, double radius, double list_radius) const {
+    const int reach = reach_of(radius);
+    const bool near = reach <= kNearReach;
+    const std::int64_t c = cells_.cell_of(i);
+    double apart2 = 0.0;
+    for (int k = 0; k < D; ++k) {
+      const double up = near ? up_near_[reach][k][c] : up_all_[k];
+      const double down = near ? down_near_[reach][k][c] : down_all_[k];
+      const double far = std::max(up - moved_(k, i), down + moved_(k, i));
+      apart2 += far * far;
+    }
+    return radius + std::sqrt(apart2) <= list_radius * (1.0 - 1e-9);
+  }
+
+ private:
+  static constexpr int kNearReach = 8;
+  int reach_of(double radius) const {
+    return std::max(1, static_cast<int>(std::ceil(radius / narrowest_)));
+  }
+
+  const CellList<D>& cells_;
+  VecArray<D> moved_;
+  double narrowest_;
+  std::array<std::array<std::vector<double>, D>, kNearReach + 1> up_near_, down_near_;
+  std::array<double, D> up_all_, down_all_;
+};
+
 template <int D>
 ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
                               const MinimumImage<D>& image, const Kernel& kernel,
                               const DensitySettings& settings, Eigen::Index i, double h_limit,
-                              Candidates& candidates) {
+                              double radius, Candidates& candidates) {
   const double support = kernel.support();
   const double w0 = kernel.w(0.0);
   const double mi = p.mass[i];
@@ -194,11 +373,8 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
   ParticleResult result;
   double h = p.smoothing_length[i];
   double lo = 0.0, hi = std::numeric_limits<double>::infinity();
-  // Gather a little beyond the support so that the small changes of h from
-  // one step to the next need no new search; search again when h outgrows it.
-  double radius = std::min(cells.radius_limit(), kGatherMargin * support * h);
-  gather(cells, p, image, i, radius, candidates);
-
+  // `candidates` holds the j within `radius` (first_radius) of i: search
+  // again when h outgrows it.
   for (int it = 1; it <= settings.max_iterations; ++it) {
     result.iterations = it;
     if (support * h > radius) {
@@ -252,7 +428,8 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
 template <int D>
 DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                                   const DensitySettings& settings, CellList<D>& cells,
-                                  NeighbourList* gathered, const ActiveSet* active_set) {
+                                  NeighbourList* gathered, const ActiveSet* active_set,
+                                  GatherCache<D>* cache) {
   DensityStatistics stats;
   const Eigen::Index n_all = p.size();
   if (n_all == 0) return stats;
@@ -283,6 +460,21 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
   cells.build(p.position, domain,
               kCellFraction * kGatherMargin * support * p.smoothing_length.minCoeff());
 
+  // Kept candidate lists (GatherCache): a new epoch when there is none.
+  const double skin = settings.list_skin;
+  if (cache && skin > 0.0 && (!cache->ready || cache->reference.cols() != n_all))
+    start_epoch(*cache, p, domain,
+                (1.0 + skin) * kGatherMargin * support * p.smoothing_length.minCoeff());
+  const bool with_cache = cache && skin > 0.0;
+  std::optional<ListGuard<D>> guard;
+  if (with_cache) {
+    std::vector<double> radii(n);
+    for (Eigen::Index k = 0; k < n; ++k)
+      radii[k] = first_radius(cells, support, p.smoothing_length[active.index(k)]);
+    guard.emplace(cells, p, domain, cache->reference, radii);
+  }
+  std::int64_t reused = 0, built = 0, searched = 0;
+
   // Each thread keeps the gather lists (r < H h_i at the final h) of the
   // particles it solved; they are assembled in particle order afterwards, so
   // the result does not depend on the thread count.
@@ -300,21 +492,54 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
     std::vector<GatherEntry>& own = buffer;
     thread_lists[omp_get_thread_num()] = &own;
     own.clear();
-#pragma omp for schedule(dynamic, 64)
-    for (Eigen::Index i = 0; i < n; ++i) {  // row i: particle active.index(i)
-      results[i] =
-          solve_particle(cells, p, image, kernel, settings, active.index(i), h_limit, candidates);
+#pragma omp for schedule(dynamic, 64) reduction(+ : reused, built, searched)
+    for (Eigen::Index k = 0; k < n; ++k) {  // row k: particle active.index(k)
+      const Eigen::Index i = active.index(k);
+      const double radius = first_radius(cells, support, p.smoothing_length[i]);
+      bool from_list = false;
+      if (with_cache) {
+        if (cache->radius[i] > 0.0 && guard->covers(i, radius, cache->radius[i])) {
+          ++reused;
+          from_list = true;
+        } else {
+          const double list_radius =
+              std::min(cache->reference_cells.radius_limit(), (1.0 + skin) * radius);
+          if (guard->covers(i, radius, list_radius)) {
+            build_list(*cache, image, i, list_radius, candidates);
+            ++built;
+            from_list = true;
+          }
+        }
+      }
+      if (from_list) {
+        gather_from_list(cache->list[i], p, image, i, radius, candidates);
+      } else {
+        gather(cells, p, image, i, radius, candidates);
+        ++searched;
+      }
+      results[k] =
+          solve_particle(cells, p, image, kernel, settings, i, h_limit, radius, candidates);
       if (gathered) {
-        list_thread[i] = omp_get_thread_num();
-        list_start[i] = static_cast<std::int64_t>(own.size());
-        const double reach = support * results[i].h;
+        // The candidates are in increasing j, so the list is sorted.
+        list_thread[k] = omp_get_thread_num();
+        list_start[k] = static_cast<std::int64_t>(own.size());
+        const double reach = support * results[k].h;
         for (int s = 0; s < candidates.count; ++s)
           if (candidates.r[s] < reach) own.push_back({candidates.j[s], candidates.r[s]});
-        std::sort(own.begin() + list_start[i], own.end(),
-                  [](const GatherEntry& a, const GatherEntry& b) { return a.j < b.j; });
-        list_count[i] = static_cast<std::int32_t>(own.size() - list_start[i]);
+        list_count[k] = static_cast<std::int32_t>(own.size() - list_start[k]);
       }
     }
+  }
+  if (with_cache) {
+    cache->reused += reused;
+    cache->built += built;
+    cache->searched += searched;
+    // Too many particles have moved too far for any list of this epoch:
+    // start a new one next pass. A new epoch costs about 1.5 searches per
+    // particle and a kept list about 0.3 of one; if the searched fraction
+    // grows by g a pass, the threshold that costs least is about 2 sqrt(g),
+    // 0.2 for g = 1%.
+    if (searched > n / 5) cache->ready = false;
   }
   if (gathered) {
     gathered->offset.assign(n + 1, 0);
@@ -372,12 +597,12 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
 
 template DensityStatistics compute_density<1>(Particles<1>&, const Domain<1>&, const Kernel&,
                                               const DensitySettings&, CellList<1>&, NeighbourList*,
-                                              const ActiveSet*);
+                                              const ActiveSet*, GatherCache<1>*);
 template DensityStatistics compute_density<2>(Particles<2>&, const Domain<2>&, const Kernel&,
                                               const DensitySettings&, CellList<2>&, NeighbourList*,
-                                              const ActiveSet*);
+                                              const ActiveSet*, GatherCache<2>*);
 template DensityStatistics compute_density<3>(Particles<3>&, const Domain<3>&, const Kernel&,
                                               const DensitySettings&, CellList<3>&, NeighbourList*,
-                                              const ActiveSet*);
+                                              const ActiveSet*, GatherCache<3>*);
 
 }  // namespace sph

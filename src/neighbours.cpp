@@ -78,6 +78,36 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
       sorted_position_[k * stride + s] = positions(k, sorted_[s]);
 }
 
+template <int D>
+std::vector<double> CellList<D>::neighbourhood_max(const std::vector<double>& value,
+                                                   int reach) const {
+  std::vector<double> out = value, next(value.size());
+  std::int64_t stride = 1;
+  for (int k = 0; k < D; ++k) {
+    const int count = cells_[k];
+    const bool all = periodic_[k] ? 2 * reach + 1 >= count : false;
+    for (std::int64_t c = 0; c < static_cast<std::int64_t>(out.size()); ++c) {
+      const int at = static_cast<int>((c / stride) % count);
+      const std::int64_t base = c - at * stride;
+      double m = out[c];
+      const int from = all ? 0 : at - reach, to = all ? count - 1 : at + reach;
+      for (int o = from; o <= to; ++o) {
+        int q = o;
+        if (periodic_[k]) {
+          q = ((q % count) + count) % count;
+        } else if (q < 0 || q >= count) {
+          continue;
+        }
+        m = std::max(m, out[base + q * stride]);
+      }
+      next[c] = m;
+    }
+    std::swap(out, next);
+    stride *= count;
+  }
+  return out;
+}
+
 namespace {
 
 // Calls take(j) for the union of two increasing sequences, each j once.

@@ -22,7 +22,8 @@ RightHandSide<D>::RightHandSide(Domain<D> domain, Kernel kernel, DensitySettings
 template <int D>
 void RightHandSide<D>::evaluate(Particles<D>& p) {
   for (Eigen::Index i = 0; i < p.size(); ++i) domain_.wrap(p.position.col(i));
-  density_stats_ = compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_);
+  density_stats_ = compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_,
+                                   nullptr, &gather_cache_);
   density_iterations_ += density_stats_.iterations;
   density_kernel_evaluations_ += density_stats_.kernel_evaluations;
   eos_.apply(p);
@@ -41,8 +42,8 @@ template <int D>
 void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::int32_t>& list) {
   const ActiveSet active = ActiveSet::of(list, p.size());
   for (Eigen::Index i = 0; i < p.size(); ++i) domain_.wrap(p.position.col(i));
-  density_stats_ =
-      compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_, &active);
+  density_stats_ = compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_,
+                                   &active, &gather_cache_);
   density_iterations_ += density_stats_.iterations;
   density_kernel_evaluations_ += density_stats_.kernel_evaluations;
   // Every particle: the inactive ones keep rho, h and Omega of their last

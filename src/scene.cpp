@@ -46,6 +46,10 @@ Schema common_keys() {
       real_key("density.tolerance", 1e-6, "relative convergence of the h iteration", 0.0, 0.1,
                true),
       integer_key("density.max_iterations", 50, "limit of the h iteration per particle", 1, 1000),
+      real_key("density.list_skin", 0.15,
+               "candidate lists kept between steps reach this fraction beyond the gather radius "
+               "(0: none kept); the results are the same, only the search's cost changes",
+               0.0, 1.0),
       string_key("integrator.name", "leapfrog", "time integrator", names_of(integrator_entries())),
       real_key("integrator.cfl", 0.3, "Courant number C_cour: dt <= C_cour h / v_sig", 0.0, 1.0,
                true),
@@ -271,6 +275,7 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
   s.eta = c.real("kernel.eta");
   s.h_tolerance = c.real("density.tolerance");
   s.h_max_iterations = c.integer("density.max_iterations");
+  s.list_skin = c.real("density.list_skin");
   s.integrator = &find_component(integrator_entries(), c.string("integrator.name"), "integrator");
   s.time_steps = {c.real("integrator.cfl"), c.real("integrator.force_factor")};
   s.fixed_dt = c.real("integrator.fixed_dt");

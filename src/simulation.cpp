@@ -250,6 +250,15 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     const double per = static_cast<double>(rhs.particle_updates());
     result.counters.emplace_back("h_iterations_per_particle", rhs.density_iterations() / per);
     result.counters.emplace_back("neighbours_per_particle", rhs.pair_interactions() / per);
+    // How the density pass found its candidates (density.list_skin): from a
+    // kept list, a list built anew, or a search of the cells.
+    const GatherCache<D>& cache = rhs.gather_cache();
+    const double found = static_cast<double>(cache.reused + cache.built + cache.searched);
+    if (found > 0) {
+      result.counters.emplace_back("density_lists_reused", cache.reused / found);
+      result.counters.emplace_back("density_lists_built", cache.built / found);
+      result.counters.emplace_back("density_epochs", static_cast<double>(cache.epochs));
+    }
   }
   result.comparison = compare_with_exact<D>(scene, p, domain, time);
   outputs.summary(result, integrator);

@@ -8,7 +8,8 @@ template <int D>
 RightHandSide<D> make_right_hand_side(const Scene& scene, const Domain<D>& domain) {
   return RightHandSide<D>(
       domain, scene.kernel,
-      DensitySettings{scene.eta, scene.h_tolerance, static_cast<int>(scene.h_max_iterations)},
+      DensitySettings{scene.eta, scene.h_tolerance, static_cast<int>(scene.h_max_iterations),
+                      scene.list_skin},
       scene.eos, scene.effects);
 }
 

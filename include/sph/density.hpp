@@ -25,6 +25,31 @@ struct DensitySettings {
   double eta = 1.2;
   double tolerance = 1e-6;  // relative change in h that counts as converged
   int max_iterations = 50;
+  // Candidate lists kept between passes (GatherCache): list radius / gather
+  // radius - 1. 0 keeps none; the results are the same either way.
+  double list_skin = 0.0;
+};
+
+// Candidate lists kept from one density pass to the next (a Verlet skin).
+// At an epoch the positions are recorded; a particle's list holds every j
+// within its list radius of it in those recorded positions. The list is
+// reused while no j now within the particle's gather radius can have been
+// outside the list radius at the epoch (triangle inequality): gather radius
+// + how far any particle in the cells around it can have moved relative to
+// it <= list radius. Otherwise the particle searches the cells as
+// without a cache; when more than a fifth of a pass does, the next pass
+// starts a new epoch. Either way a particle's candidates are taken in index
+// order, so a pass gives the same results with the cache as without.
+template <int D>
+struct GatherCache {
+  bool ready = false;  // an epoch is set
+  VecArray<D> reference;
+  CellList<D> reference_cells;
+  std::vector<std::vector<std::int32_t>> list;  // per particle, sorted; empty until built
+  std::vector<double> radius;                   // each list's radius; 0 before it is built
+  // Over the cache's life: particles served by a kept list, lists built,
+  // particles that searched the cells, epochs started.
+  std::int64_t reused = 0, built = 0, searched = 0, epochs = 0;
 };
 
 // A particle whose smoothing length cannot be found: names it and why.
@@ -50,6 +75,7 @@ template <int D>
 DensityStatistics compute_density(Particles<D>& particles, const Domain<D>& domain,
                                   const Kernel& kernel, const DensitySettings& settings,
                                   CellList<D>& cells, NeighbourList* gathered = nullptr,
-                                  const ActiveSet* active = nullptr);
+                                  const ActiveSet* active = nullptr,
+                                  GatherCache<D>* cache = nullptr);
 
 }  // namespace sph

@@ -142,6 +142,17 @@ class CellList {
     }
   }
 
+  std::int64_t cell_count() const { return static_cast<std::int64_t>(start_.size()) - 1; }
+  // The cell (an index into the cell order) particle i was sorted into.
+  std::int64_t cell_of(Eigen::Index i) const { return cell_of_[i]; }
+  // For each cell, the largest `value` (one per cell) over the cells within
+  // `reach` cells of it along every axis: periodic axes wrap, open ones stop
+  // at the edge. A bound on what any particle within reach * cell width of
+  // a point in the cell can carry.
+  std::vector<double> neighbourhood_max(const std::vector<double>& value, int reach) const;
+  // Width of the cells along axis k.
+  double cell_width(int k) const { return 1.0 / inverse_width_[k]; }
+
   // Axis k of the particles' positions, in cell order (a copy made by build),
   // followed by kCoordinatePadding zeros: a loop over a run may read whole
   // vectors past its end (see the density search) without a scalar remainder.

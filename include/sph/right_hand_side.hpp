@@ -80,6 +80,8 @@ class RightHandSide {
   // Over all evaluations: h iterations and density-loop kernel evaluations.
   std::int64_t density_iterations() const { return density_iterations_; }
   std::int64_t density_kernel_evaluations() const { return density_kernel_evaluations_; }
+  // The density pass's kept candidate lists (GatherCache counters).
+  const GatherCache<D>& gather_cache() const { return gather_cache_; }
 
  private:
   Domain<D> domain_;
@@ -90,8 +92,9 @@ class RightHandSide {
   GradientRequest gradients_;  // what the enabled effects need, fixed per run
   double signal_beta_ = 2.0;   // the viscosity's β, or 2 without viscosity
   CellList<D> cells_;
-  NeighbourList gathered_;    // r < H h_i, from the density pass
-  NeighbourList neighbours_;  // r < H max(h_i, h_j), for every pair loop
+  NeighbourList gathered_;       // r < H h_i, from the density pass
+  GatherCache<D> gather_cache_;  // candidate lists kept between passes (density.list_skin)
+  NeighbourList neighbours_;     // r < H max(h_i, h_j), for every pair loop
   DensityStatistics density_stats_;
   std::int64_t evaluations_ = 0;
   std::int64_t particle_updates_ = 0;

@@ -47,6 +47,7 @@ struct Scene {
   double eta = 1.2;
   double h_tolerance = 1e-6;
   long h_max_iterations = 50;
+  double list_skin = 0.15;  // density.list_skin
 
   const IntegratorEntry* integrator = nullptr;  // the registry's entry, set by resolve
   TimeStepSettings time_steps;                  // integrator.cfl, integrator.force_factor

@@ -43,6 +43,7 @@ const std::vector<Key> kKeys{
     {"output.every", Kind::real},
     {"kernel.eta", Kind::real},
     {"density.tolerance", Kind::real},
+    {"density.list_skin", Kind::real},
     {"integrator.cfl", Kind::real},
     {"integrator.force_factor", Kind::real},
     {"integrator.fixed_dt", Kind::real},

@@ -14,6 +14,10 @@
 //   DensityErrors.*        non-convergence and isolated particles throw a
 //                          DensityError naming the particle.
 //   DensityThreads.*       1 and 2 threads give bitwise identical results.
+//   DensityKeptLists.*     candidate lists kept between passes (GatherCache)
+//                          give bitwise the results of a search every pass,
+//                          while particles drift and a few jump further than
+//                          the skin, which the guard must catch.
 //
 // The lattice tolerances are the quadrature error of the kernel sum on a
 // lattice at this eta, a property of the kernel, not of the solver; they are
@@ -623,6 +627,64 @@ TEST(DensityThreads, OneAndTwoThreadsBitwiseIdentical) {
   EXPECT_EQ(std::memcmp(one.omega.data(), two.omega.data(), bytes), 0);
   EXPECT_EQ(s1.iterations, s2.iterations);
   EXPECT_EQ(s1.kernel_evaluations, s2.kernel_evaluations);
+}
+
+// ---------------------------------------------------------------------------
+// Kept lists. A smooth flow (every particle drifts a tenth of a spacing a
+// pass, with a shear of up to a fiftieth more) and one particle jumping 0.6
+// spacings a pass, more than the skin (0.15 of the gather radius, about 0.4
+// spacings): the guard has to refuse the lists around it, or they would miss
+// the neighbours the jump brings and h and rho would differ. The lattices
+// are large enough that the jumper's surroundings are under a fifth of the
+// particles (more would start a new epoch every other pass).
+
+template <int D>
+void check_kept_lists_match_search() {
+  Domain<D> domain;
+  constexpr int kPerAxis = D == 1 ? 256 : (D == 2 ? 40 : 20);
+  const double spacing = 1.0 / kPerAxis;
+  Particles<D> with = jittered_lattice<D>(domain, kPerAxis, 5);
+  Particles<D> without = with;
+  const Kernel kernel = cubic<D>();
+  DensitySettings kept;
+  kept.list_skin = 0.15;
+  const DensitySettings none;
+  CellList<D> cells_with, cells_without;
+  sph::NeighbourList gathered_with, gathered_without;
+  sph::GatherCache<D> cache;
+  const auto bytes = static_cast<std::size_t>(with.size()) * sizeof(double);
+  for (int pass = 0; pass < 12; ++pass) {
+    SCOPED_TRACE("pass " + std::to_string(pass));
+    sph::compute_density(with, domain, kernel, kept, cells_with, &gathered_with, nullptr, &cache);
+    sph::compute_density(without, domain, kernel, none, cells_without, &gathered_without);
+    ASSERT_EQ(std::memcmp(with.smoothing_length.data(), without.smoothing_length.data(), bytes), 0);
+    ASSERT_EQ(std::memcmp(with.density.data(), without.density.data(), bytes), 0);
+    ASSERT_EQ(std::memcmp(with.omega.data(), without.omega.data(), bytes), 0);
+    ASSERT_EQ(gathered_with.index, gathered_without.index);
+    ASSERT_EQ(gathered_with.distance, gathered_without.distance);
+    for (Eigen::Index i = 0; i < with.size(); ++i) {
+      Vec<D> step = Vec<D>::Constant(0.1 * spacing);
+      if constexpr (D > 1) step[0] += 0.02 * spacing * std::sin(2.0 * kPi * with.position(1, i));
+      if (i == with.size() / 2) step[0] += 0.6 * spacing;
+      with.position.col(i) += step;
+      domain.wrap(with.position.col(i));
+      without.position.col(i) = with.position.col(i);
+    }
+  }
+  // The lists were used, and the guard refused some: most passes reuse
+  // them, and every pass after the first has particles that searched.
+  EXPECT_GT(cache.reused, 6 * with.size());
+  EXPECT_GE(cache.searched, 11);
+}
+
+TEST(DensityKeptLists, SameAsSearchingEveryPass1D) {
+  check_kept_lists_match_search<1>();
+}
+TEST(DensityKeptLists, SameAsSearchingEveryPass2D) {
+  check_kept_lists_match_search<2>();
+}
+TEST(DensityKeptLists, SameAsSearchingEveryPass3D) {
+  check_kept_lists_match_search<3>();
 }
 
 }  // namespace
