@@ -158,7 +158,28 @@ void finish_candidates(const Particles<D>& p, int n, Candidates& out) {
 
 // Puts the first n candidates (r² and j) in increasing j: the order every
 // path gives them in, so the sums do not depend on which path found them.
+// Up to a few hundred candidates (a 3D neighbourhood) each entry's place
+// is the count of smaller indices, in vector loops without a branch: a
+// comparison sort's unpredictable branches cost more at these sizes.
 inline void sort_by_index(Candidates& out, int n) {
+  constexpr int kRankedUpTo = 256;
+  if (n <= kRankedUpTo) {
+    alignas(64) std::int32_t j[kRankedUpTo], rank[kRankedUpTo];
+    alignas(64) double r[kRankedUpTo];
+    std::copy(out.j.begin(), out.j.begin() + n, j);
+    std::copy(out.r.begin(), out.r.begin() + n, r);
+    std::fill(rank, rank + n, 0);
+    for (int t = 0; t < n; ++t) {
+      const std::int32_t other = j[t];
+#pragma omp simd
+      for (int s = 0; s < n; ++s) rank[s] += other < j[s] ? 1 : 0;
+    }
+    for (int s = 0; s < n; ++s) {  // the indices are distinct: every rank once
+      out.j[rank[s]] = j[s];
+      out.r[rank[s]] = r[s];
+    }
+    return;
+  }
   auto& pairs = out.sorting;
   pairs.resize(n);
   for (int s = 0; s < n; ++s) pairs[s] = {out.j[s], out.r[s]};
