@@ -338,18 +338,18 @@ class ListGuard {
         down_all_[k] = std::max(down_all_[k], -moved_(k, i));
       }
     }
-    std::array<bool, kNearReach + 1> needed{};
-    for (double radius : radii) {
-      const int reach = reach_of(radius);
-      if (reach <= kNearReach) needed[reach] = true;
-    }
-    for (int reach = 1; reach <= kNearReach; ++reach) {
-      if (!needed[reach]) continue;
+    // Each reach from the one below it (a window of 3 more), up to the
+    // widest the radii need.
+    int widest = 1;
+    for (double radius : radii) widest = std::max(widest, std::min(kNearReach, reach_of(radius)));
+    for (int reach = 1; reach <= widest; ++reach)
       for (int k = 0; k < D; ++k) {
-        up_near_[reach][k] = cells.neighbourhood_max(up[k], reach);
-        down_near_[reach][k] = cells.neighbourhood_max(down[k], reach);
+        up_near_[reach][k] =
+            cells.neighbourhood_max(reach == 1 ? up[k] : up_near_[reach - 1][k], 1);
+        down_near_[reach][k] =
+            cells.neighbourhood_max(reach == 1 ? down[k] : down_near_[reach - 1][k], 1);
       }
-    }
+    near_reaches_ = widest;
   }
 
   // Whether a list of i made at the epoch with `list_radius` holds every j
@@ -357,7 +357,7 @@ class ListGuard {
   // (its cell is among the cells), so every term is finite.
   bool covers(Eigen::Index i, double radius, double list_radius) const {
     const int reach = reach_of(radius);
-    const bool near = reach <= kNearReach;
+    const bool near = reach <= near_reaches_;
     const std::int64_t c = cells_.cell_of(i);
     double apart2 = 0.0;
     for (int k = 0; k < D; ++k) {
@@ -378,6 +378,7 @@ class ListGuard {
   const CellList<D>& cells_;
   VecArray<D> moved_;
   double narrowest_;
+  int near_reaches_ = 0;  // reaches 1..near_reaches_ have their boxes
   std::array<std::array<std::vector<double>, D>, kNearReach + 1> up_near_, down_near_;
   std::array<double, D> up_all_, down_all_;
 };

@@ -81,28 +81,37 @@ void CellList<D>::build(const VecArray<D>& positions, const Domain<D>& domain,
 template <int D>
 std::vector<double> CellList<D>::neighbourhood_max(const std::vector<double>& value,
                                                    int reach) const {
-  std::vector<double> out = value, next(value.size());
+  // Separable: along each axis in turn, each line of cells copied into a
+  // buffer padded by `reach` either side (wrapped on a periodic axis, -inf
+  // beyond an open one's ends), then the max over each window.
+  std::vector<double> out = value;
+  std::vector<double> line;
   std::int64_t stride = 1;
+  const double lowest = -std::numeric_limits<double>::infinity();
   for (int k = 0; k < D; ++k) {
     const int count = cells_[k];
-    const bool all = periodic_[k] ? 2 * reach + 1 >= count : false;
-    for (std::int64_t c = 0; c < static_cast<std::int64_t>(out.size()); ++c) {
-      const int at = static_cast<int>((c / stride) % count);
-      const std::int64_t base = c - at * stride;
-      double m = out[c];
-      const int from = all ? 0 : at - reach, to = all ? count - 1 : at + reach;
-      for (int o = from; o <= to; ++o) {
-        int q = o;
-        if (periodic_[k]) {
-          q = ((q % count) + count) % count;
-        } else if (q < 0 || q >= count) {
-          continue;
+    const int r = periodic_[k] ? std::min(reach, count) : reach;
+    line.resize(count + 2 * r);
+    const std::int64_t block = stride * count;
+    for (std::int64_t first = 0; first < static_cast<std::int64_t>(out.size()); first += block)
+      for (std::int64_t t = 0; t < stride; ++t) {
+        const std::int64_t base = first + t;
+        for (int q = -r; q < count + r; ++q) {
+          int at = q;
+          if (periodic_[k]) {
+            at = q < 0 ? q + count : (q >= count ? q - count : q);  // r <= count: one wrap
+          } else if (q < 0 || q >= count) {
+            line[q + r] = lowest;
+            continue;
+          }
+          line[q + r] = out[base + at * stride];
         }
-        m = std::max(m, out[base + q * stride]);
+        for (int q = 0; q < count; ++q) {
+          double m = line[q];
+          for (int o = 1; o <= 2 * r; ++o) m = std::max(m, line[q + o]);
+          out[base + q * stride] = m;
+        }
       }
-      next[c] = m;
-    }
-    std::swap(out, next);
     stride *= count;
   }
   return out;
