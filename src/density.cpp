@@ -191,21 +191,29 @@ inline void sort_by_index(Candidates& out, int n) {
   }
 }
 
-// The j != i within `radius` of particle i, from the cells' runs, in
-// increasing j.
+// Fills `out` with the r² and j (j != self) of the particles of `cells`
+// within `radius` of xi, in the cells' order, and returns how many.
 template <int D>
-void gather(const CellList<D>& cells, const Particles<D>& p, const MinimumImage<D>& image,
-            Eigen::Index i, double radius, Candidates& out) {
+int search_cells(const CellList<D>& cells, const MinimumImage<D>& image, const Vec<D>& xi,
+                 Eigen::Index self, double radius, Candidates& out) {
   static_assert(CellList<D>::kCoordinatePadding >= kLanes);
-  const Vec<D> xi = p.position.col(i);
   std::array<const double*, D> x;
   for (int k = 0; k < D; ++k) x[k] = cells.sorted_coordinate(k);
   const std::int32_t* order = cells.order().data();
   int n = 0;
   cells.for_each_range(xi, radius, [&](std::int64_t a, std::int64_t b) {
     n = append_within<D>(x, order, a, static_cast<int>(b - a), xi, image, radius * radius,
-                         static_cast<std::int32_t>(i), out, n);
+                         static_cast<std::int32_t>(self), out, n);
   });
+  return n;
+}
+
+// The j != i within `radius` of particle i, from the cells' runs, in
+// increasing j.
+template <int D>
+void gather(const CellList<D>& cells, const Particles<D>& p, const MinimumImage<D>& image,
+            Eigen::Index i, double radius, Candidates& out) {
+  const int n = search_cells(cells, image, Vec<D>(p.position.col(i)), i, radius, out);
   sort_by_index(out, n);
   finish_candidates(p, n, out);
 }
@@ -289,15 +297,8 @@ void start_epoch(GatherCache<D>& cache, const Particles<D>& p, const Domain<D>& 
 template <int D>
 void build_list(GatherCache<D>& cache, const MinimumImage<D>& image, Eigen::Index i, double radius,
                 Candidates& scratch) {
-  const CellList<D>& cells = cache.reference_cells;
-  const Vec<D> xi = cache.reference.col(i);
-  std::array<const double*, D> x;
-  for (int k = 0; k < D; ++k) x[k] = cells.sorted_coordinate(k);
-  int n = 0;
-  cells.for_each_range(xi, radius, [&](std::int64_t a, std::int64_t b) {
-    n = append_within<D>(x, cells.order().data(), a, static_cast<int>(b - a), xi, image,
-                         radius * radius, static_cast<std::int32_t>(i), scratch, n);
-  });
+  const int n = search_cells(cache.reference_cells, image, Vec<D>(cache.reference.col(i)), i,
+                             radius, scratch);
   std::vector<std::int32_t>& list = cache.list[i];
   list.assign(scratch.j.begin(), scratch.j.begin() + n);
   std::sort(list.begin(), list.end());
@@ -315,7 +316,7 @@ template <int D>
 class ListGuard {
  public:
   ListGuard(const CellList<D>& cells, const Particles<D>& p, const Domain<D>& domain,
-            const VecArray<D>& reference, const std::vector<double>& radii)
+            const VecArray<D>& reference, double widest_radius)
       : cells_(cells), moved_(D, p.size()) {
     narrowest_ = std::numeric_limits<double>::infinity();
     for (int k = 0; k < D; ++k) narrowest_ = std::min(narrowest_, cells.cell_width(k));
@@ -338,10 +339,9 @@ class ListGuard {
         down_all_[k] = std::max(down_all_[k], -moved_(k, i));
       }
     }
-    // Each reach from the one below it (a window of 3 more), up to the
-    // widest the radii need.
-    int widest = 1;
-    for (double radius : radii) widest = std::max(widest, std::min(kNearReach, reach_of(radius)));
+    // Each reach from the one below it (a window of 3 more), up to the one
+    // the widest gather radius needs.
+    const int widest = std::min(kNearReach, reach_of(widest_radius));
     for (int reach = 1; reach <= widest; ++reach)
       for (int k = 0; k < D; ++k) {
         up_near_[reach][k] =
@@ -400,7 +400,7 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
   for (int it = 1; it <= settings.max_iterations; ++it) {
     result.iterations = it;
     if (support * h > radius) {
-      radius = std::min(cells.radius_limit(), kGatherMargin * support * h);
+      radius = first_radius(cells, support, h);
       gather(cells, p, image, i, radius, candidates);
     }
     const double h_inv = 1.0 / h;
@@ -479,21 +479,21 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
   // more cells (CellList::for_each_candidate with a radius), so none is missed
   // and the list needs no rebuild when h grows.
   const MinimumImage<D> image(domain);
-  cells.build(p.position, domain,
-              kCellFraction * kGatherMargin * support * p.smoothing_length.minCoeff());
+  const double h_min = p.smoothing_length.minCoeff();
+  cells.build(p.position, domain, kCellFraction * kGatherMargin * support * h_min);
 
   // Kept candidate lists (GatherCache): a new epoch when there is none.
   const double skin = settings.list_skin;
   if (cache && skin > 0.0 && (!cache->ready || cache->reference.cols() != n_all))
-    start_epoch(*cache, p, domain,
-                (1.0 + skin) * kGatherMargin * support * p.smoothing_length.minCoeff());
+    start_epoch(*cache, p, domain, (1.0 + skin) * kGatherMargin * support * h_min);
   const bool with_cache = cache && skin > 0.0;
   std::optional<ListGuard<D>> guard;
   if (with_cache) {
-    std::vector<double> radii(n);
+    double widest_radius = 0.0;
     for (Eigen::Index k = 0; k < n; ++k)
-      radii[k] = first_radius(cells, support, p.smoothing_length[active.index(k)]);
-    guard.emplace(cells, p, domain, cache->reference, radii);
+      widest_radius = std::max(widest_radius, p.smoothing_length[active.index(k)]);
+    widest_radius = first_radius(cells, support, widest_radius);  // monotonic in h
+    guard.emplace(cells, p, domain, cache->reference, widest_radius);
   }
   std::int64_t reused = 0, built = 0, searched = 0;
 
