@@ -14,6 +14,9 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(SPH_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(SPH_NATIVE "Optimise for this machine's CPU (-march=native)" ON)
+# Off by default: the serial build needs no MPI. On, `sph run` under mpirun
+# spreads a run over the ranks (src/parallel/).
+option(SPH_MPI "Build with MPI (OpenMPI): runs spread over ranks" OFF)
 
 # Every dependency comes from Debian's packages; nothing is downloaded.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -50,6 +53,11 @@ target_include_directories(sphlib SYSTEM PUBLIC ${HDF5_INCLUDE_DIRS})
 target_link_libraries(sphlib PUBLIC Eigen3::Eigen ${HDF5_C_LIBRARIES} SUNDIALS::arkode_shared
                                      SUNDIALS::nvecserial_shared tomlplusplus::tomlplusplus
                                      OpenMP::OpenMP_CXX)
+if(SPH_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+  target_link_libraries(sphlib PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(sphlib PUBLIC SPH_WITH_MPI)
+endif()
 target_compile_definitions(sphlib PUBLIC SPH_VERSION="${PROJECT_VERSION}"
                                          SPH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 

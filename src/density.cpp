@@ -66,6 +66,7 @@ struct GatherEntry {
 struct ParticleResult {
   Outcome outcome = Outcome::converged;
   double h = 0, rho = 0, omega = 1, lo = 0, hi = 0;
+  double radius = 0;  // the widest candidate radius the iterations searched
   int iterations = 0;
   std::int64_t evaluations = 0;
 };
@@ -403,6 +404,7 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
       radius = first_radius(cells, support, h);
       gather(cells, p, image, i, radius, candidates);
     }
+    result.radius = radius;
     const double h_inv = 1.0 / h;
     double sum_w, sum_dh;
     kernel_sums<D>(kernel, candidates, h_inv, sum_w, sum_dh);
@@ -469,8 +471,7 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
     const Eigen::Index i = active.index(k);
     if (!(p.smoothing_length[i] > 0.0) || !std::isfinite(p.smoothing_length[i])) {
       // Start from the mean spacing when no guess is given.
-      p.smoothing_length[i] =
-          settings.eta * std::pow(box.prod() / static_cast<double>(n_all), 1.0 / D);
+      p.smoothing_length[i] = spacing_guess(domain, n_all, settings.eta);
     }
     p.smoothing_length[i] = std::min(p.smoothing_length[i], 0.999 * h_limit);
   }
@@ -585,6 +586,7 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
     const ParticleResult& r = results[k];
     stats.iterations += r.iterations;
     stats.kernel_evaluations += r.evaluations;
+    stats.widest_radius = std::max(stats.widest_radius, r.radius);
     if (r.outcome == Outcome::converged) {
       p.smoothing_length[i] = r.h;
       p.density[i] = r.rho;

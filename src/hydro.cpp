@@ -269,7 +269,7 @@ void compute_forces(Particles<D>& p, const Domain<D>& domain, const Kernel& kern
 template <int D>
 void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                                 const NeighbourList& list, const GradientRequest& request,
-                                const ActiveSet* active) {
+                                const ActiveSet* active, const std::function<void()>& after_sums) {
   const Eigen::Index n = p.size();
   const ActiveSet rows = active ? *active : ActiveSet::all(n);
   p.velocity_divergence.resize(n);
@@ -293,6 +293,9 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
     run(No{}, Yes{});
   else
     run(No{}, No{});
+  // A distributed run refreshes its halo's divergences here: the limiter
+  // below reads the neighbours' signs.
+  if (after_sums) after_sums();
   if (!request.cullen_dehnen_limiter) return;
   // Cullen & Dehnen (2010) eq. 18: ξ_i = |2(1-R_i)⁴ ∇·v_i|² / (|2(1-R_i)⁴ ∇·v_i|² + S_i:S_i),
   // R_i = Σ_j sign(∇·v_j) m_j W_ij / ρ_i (self included): near 1 where all
@@ -334,7 +337,7 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
                                   const ActiveSet*);                                          \
   template void compute_velocity_gradients<D>(Particles<D>&, const Domain<D>&, const Kernel&, \
                                               const NeighbourList&, const GradientRequest&,   \
-                                              const ActiveSet*);
+                                              const ActiveSet*, const std::function<void()>&);
 SPH_INSTANTIATE(1)
 SPH_INSTANTIATE(2)
 SPH_INSTANTIATE(3)

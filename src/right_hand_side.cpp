@@ -21,6 +21,10 @@ RightHandSide<D>::RightHandSide(Domain<D> domain, Kernel kernel, DensitySettings
 
 template <int D>
 void RightHandSide<D>::evaluate(Particles<D>& p) {
+  if (distribution_) {
+    distribution_->evaluate(*this, p);
+    return;
+  }
   for (Eigen::Index i = 0; i < p.size(); ++i) domain_.wrap(p.position.col(i));
   density_stats_ = compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_,
                                    nullptr, &gather_cache_);
@@ -39,21 +43,26 @@ void RightHandSide<D>::evaluate(Particles<D>& p) {
 }
 
 template <int D>
-void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::int32_t>& list) {
+void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::int32_t>& list,
+                                       const PassHooks<D>* hooks) {
   const ActiveSet active = ActiveSet::of(list, p.size());
   for (Eigen::Index i = 0; i < p.size(); ++i) domain_.wrap(p.position.col(i));
   density_stats_ = compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_,
                                    &active, &gather_cache_);
   density_iterations_ += density_stats_.iterations;
   density_kernel_evaluations_ += density_stats_.kernel_evaluations;
+  if (hooks) hooks->after_density(p, density_stats_);
   // Every particle: the inactive ones keep rho, h and Omega of their last
   // evaluation but carry a predicted u, so their pressure follows it.
   eos_.apply(p);
   active_symmetric_neighbours(p.position, p.smoothing_length, kernel_.support(), domain_, list,
                               &gathered_, neighbours_);
   effects_.for_each([&](const auto& effect) { effect.allocate(p); });
-  if (gradients_.any())
-    compute_velocity_gradients(p, domain_, kernel_, neighbours_, gradients_, &active);
+  if (gradients_.any()) {
+    std::function<void()> after_sums;
+    if (hooks) after_sums = [&] { hooks->after_gradient_sums(p); };
+    compute_velocity_gradients(p, domain_, kernel_, neighbours_, gradients_, &active, after_sums);
+  }
   compute_forces(p, domain_, kernel_, neighbours_, signal_beta_, effects_.pair_terms(p), &active);
   effects_.for_each([&](const auto& effect) { effect.apply(p, active); });
   ++evaluations_;

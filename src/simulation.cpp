@@ -10,6 +10,8 @@
 #include <sstream>
 
 #include "sph/budget.hpp"
+#include "sph/parallel/communicator.hpp"
+#include "sph/parallel/decomposition.hpp"
 #include "sph/provenance.hpp"
 #include "sph/registry.hpp"
 #include "sph/run_log.hpp"
@@ -138,16 +140,64 @@ Start<D> starting_state(const Scene& scene, const RunOptions& options) {
   return start;
 }
 
-// max_k |P_k,end - P_k,start| / Σ m |v|
-template <int D>
-double momentum_error(const Particles<D>& p, const Totals& start, const Totals& end) {
-  double scale = 0.0;
-  for (Eigen::Index i = 0; i < p.size(); ++i) scale += p.mass[i] * p.velocity.col(i).norm();
+// max_k |P_k,end - P_k,start| / Σ m |v|, with `scale` = Σ m |v| at the end.
+double momentum_error(double scale, const Totals& start, const Totals& end, int dimension) {
   double error = 0.0;
-  for (int k = 0; k < D; ++k)
+  for (int k = 0; k < dimension; ++k)
     error =
         std::max(error, std::abs(end.momentum[k] - start.momentum[k]) / std::max(scale, 1e-300));
   return error;
+}
+
+// A run on more than one rank supports what Decomposition distributes: the
+// leapfrog with global steps (each rank's own steps would need the active
+// sets exchanged, and ARKODE a parallel vector and error norm).
+void check_distributable(const Scene& scene, int ranks) {
+  const std::string where = "running on " + std::to_string(ranks) + " ranks: ";
+  if (scene.integrator->name != "leapfrog")
+    throw ConfigError(where + "integrator.name = '" + scene.integrator->name +
+                      "' runs on one rank only; use integrator.name = \"leapfrog\" or one rank");
+  if (scene.config.string("integrator.leapfrog.time_steps") != "global")
+    throw ConfigError(where +
+                      "integrator.leapfrog.time_steps = \"individual\" runs on one rank only; "
+                      "use time_steps = \"global\" or one rank");
+}
+
+// The conserved totals over every rank (rank-ordered sums of each rank's
+// totals: the last bits differ from one process's sum).
+template <int D>
+Totals global_totals(const Communicator& comm, const Particles<D>& p, const EffectSet<D>& effects) {
+  Totals t = compute_totals(p, effects);
+  if (comm.size() == 1) return t;
+  t.mass = comm.sum(t.mass);
+  t.kinetic = comm.sum(t.kinetic);
+  t.thermal = comm.sum(t.thermal);
+  t.potential = comm.sum(t.potential);
+  for (double& m : t.momentum) m = comm.sum(m);
+  return t;
+}
+
+// Runs `work` on every rank; a failure on any rank is thrown on all
+// (Communicator::agree). On one rank, `work` runs as it is.
+template <class Work>
+void on_every_rank(const Communicator& comm, Work&& work) {
+  if (comm.size() == 1) {
+    work();
+    return;
+  }
+  std::string error;
+  bool config = false;
+  try {
+    work();
+  } catch (const AgreedError&) {
+    throw;
+  } catch (const ConfigError& e) {
+    error = e.what();
+    config = true;
+  } catch (const std::exception& e) {
+    error = std::string(e.what()).empty() ? "failed" : e.what();
+  }
+  comm.agree(error, config);
 }
 
 template <int D>
@@ -155,16 +205,35 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   const auto wall_start = Clock::now();
   provenance();  // fixes the start time recorded in every output
   auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - wall_start).count(); };
+  const Communicator& comm = Communicator::world();
+  const bool distributed = comm.size() > 1;
+  const bool root = comm.root();
 
-  Start<D> start = starting_state<D>(scene, options);
+  // Every rank builds (or reads) the whole starting state, then keeps its part.
+  Start<D> start;
+  on_every_rank(comm, [&] {
+    start = starting_state<D>(scene, options);
+    check_run_length(scene, start.time, largest_first_step(scene, start.state.particles));
+    if (distributed) check_distributable(scene, comm.size());
+  });
   double time = start.time;
   std::int64_t step = start.step;
   Particles<D>& p = start.state.particles;
   const Domain<D>& domain = start.state.domain;
-  check_run_length(scene, time, largest_first_step(scene, p));
+  const std::size_t total_particles = static_cast<std::size_t>(p.size());
   Solver<D> solver(scene, domain);
   RightHandSide<D>& rhs = solver.rhs();
   Integrator<D>& integrator = solver.integrator();
+  std::optional<Decomposition<D>> decomposition;
+  if (distributed) {
+    decomposition.emplace(comm, domain, scene.kernel.support(), scene.eta);
+    p = decomposition->distribute(p);  // the same ConfigError on every rank, or none
+    rhs.distribute(&*decomposition);
+  }
+  // Every particle on rank 0 (collective), for what is written.
+  auto everything = [&]() -> Particles<D> {
+    return distributed ? decomposition->gather(p) : Particles<D>();
+  };
 
   // Output index k belongs to output time k (1-based); 0 is the start.
   std::size_t next_output = 0;
@@ -175,28 +244,42 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   // point (with --overwrite, which replaces the later outputs). The point is
   // the snapshot's time, not its name, which may be the user's.
   std::optional<int> keep_through;
-  if (options.restart && fs::exists(options.out_dir) &&
-      fs::equivalent(fs::absolute(*options.restart).parent_path(), options.out_dir))
-    keep_through = static_cast<int>(next_output);
-  RunOutputs<D> outputs(scene, options.out_dir, options.overwrite, keep_through, step);
+  std::optional<RunOutputs<D>> outputs;  // rank 0 writes everything
+  on_every_rank(comm, [&] {
+    if (!root) return;
+    if (options.restart && fs::exists(options.out_dir) &&
+        fs::equivalent(fs::absolute(*options.restart).parent_path(), options.out_dir))
+      keep_through = static_cast<int>(next_output);
+    outputs.emplace(scene, options.out_dir, options.overwrite, keep_through, step);
+  });
 
   RunResult result;
-  result.particles = static_cast<std::size_t>(p.size());
-  RunLog log(options.quiet, scene.t_end, options.heartbeat_seconds);
+  result.particles = total_particles;
+  RunLog log(options.quiet || !root, scene.t_end, options.heartbeat_seconds);
   log.banner(run_banner(scene, result.particles, options.out_dir));
   auto snapshot = [&](int index) {
-    const fs::path path = outputs.snapshot(index, p, domain, time, step, integrator, elapsed());
-    log.snapshot(path.filename().string(), step, time, elapsed());
-    result.snapshots.push_back(path);
+    Particles<D> all = everything();
+    on_every_rank(comm, [&] {
+      if (!root) return;
+      const fs::path path = outputs->snapshot(index, distributed ? all : p, domain, time, step,
+                                              integrator, elapsed());
+      log.snapshot(path.filename().string(), step, time, elapsed());
+      result.snapshots.push_back(path);
+    });
   };
   // Each row counts the particle updates since the row before (rows are
   // written at every snapshot, so a restart starts from a row).
   std::int64_t updates_at_last_row = 0;
   auto statistics = [&](double dt) {
-    outputs.statistics(time, step, dt, compute_totals(p, rhs.effects()),
-                       rhs.particle_updates() - updates_at_last_row, elapsed());
-    updates_at_last_row = rhs.particle_updates();
+    const Totals totals = global_totals(comm, p, rhs.effects());
+    const std::int64_t updates = comm.sum(rhs.particle_updates());
+    on_every_rank(comm, [&] {
+      if (root)
+        outputs->statistics(time, step, dt, totals, updates - updates_at_last_row, elapsed());
+    });
+    updates_at_last_row = updates;
   };
+  auto check_state = [&] { on_every_rank(comm, [&] { rhs.check_state(p, time, step); }); };
 
   Totals totals_start;
   try {
@@ -204,10 +287,12 @@ RunResult run(const Scene& scene, const RunOptions& options) {
       integrator.resume(p, time);
     else
       integrator.initialise(p, time);
-    rhs.check_state(p, time, step);
-    totals_start = compute_totals(p, rhs.effects());
+    check_state();
+    totals_start = global_totals(comm, p, rhs.effects());
     if (!options.restart && options.write_initial_snapshot) snapshot(0);
-    if (!outputs.has_restart_row()) statistics(0.0);
+    // Rank 0 alone knows whether the folder has a row to continue from; the
+    // others join the sums either way.
+    if (comm.max(root && outputs->has_restart_row() ? 1.0 : 0.0) == 0.0) statistics(0.0);
     for (; next_output < scene.output_times.size(); ++next_output) {
       const double t_stop = scene.output_times[next_output];
       while (time < t_stop) {
@@ -215,7 +300,8 @@ RunResult run(const Scene& scene, const RunOptions& options) {
         time = integrator.step(p, time, t_stop);
         ++step;
         const double dt = time - before;
-        rhs.check_state(p, time, step);
+        check_state();
+        if (distributed) decomposition->migrate(p);
         if (dt < scene.dt_floor && time < t_stop) {
           std::ostringstream out;
           out << "time-step collapse: dt = " << dt << " < time.dt_floor = " << scene.dt_floor
@@ -232,36 +318,74 @@ RunResult run(const Scene& scene, const RunOptions& options) {
       snapshot(static_cast<int>(next_output) + 1);
     }
     log.finish();
-  } catch (const std::exception&) {
+  } catch (const std::exception& e) {
     log.finish();
-    outputs.failure(p, domain, time, step, integrator);
+    if (distributed && !dynamic_cast<const AgreedError*>(&e) &&
+        !dynamic_cast<const StateError*>(&e)) {
+      // Not known to every rank: the others may be waiting for this one.
+      comm.abort("rank " + std::to_string(comm.rank()) + ": " + e.what());
+    }
+    // Every rank is here with the same error: write what rank 0 can.
+    Particles<D> all = everything();
+    if (root) outputs->failure(distributed ? all : p, domain, time, step, integrator);
     throw;
   }
-  const Totals totals_end = compute_totals(p, rhs.effects());
+  Particles<D> all = everything();
+  const Particles<D>& whole = distributed ? all : p;
+  const Totals totals_end = global_totals(comm, p, rhs.effects());
   result.energy_error = std::abs(totals_end.total_energy() - totals_start.total_energy()) /
                         std::max(std::abs(totals_start.total_energy()), 1e-300);
-  result.momentum_error = momentum_error(p, totals_start, totals_end);
+  const double scale_local = [&] {
+    double scale = 0.0;
+    for (Eigen::Index i = 0; i < p.size(); ++i) scale += p.mass[i] * p.velocity.col(i).norm();
+    return scale;
+  }();
+  result.momentum_error = momentum_error(comm.sum(scale_local), totals_start, totals_end, D);
   result.wall_seconds = elapsed();
   result.steps = step;
   result.end_time = time;
   result.counters = integrator.counters();
-  if (rhs.particle_updates() > 0) {
+  // Counts over every rank.
+  const std::int64_t updates = comm.sum(rhs.particle_updates());
+  const std::int64_t iterations = comm.sum(rhs.density_iterations());
+  const std::int64_t pairs = comm.sum(rhs.pair_interactions());
+  for (auto& [name, value] : result.counters)
+    if (name == "particle_updates") value = static_cast<double>(updates);
+  if (updates > 0) {
     // Per particle update: N per global step, the active ones with individual steps.
-    const double per = static_cast<double>(rhs.particle_updates());
-    result.counters.emplace_back("h_iterations_per_particle", rhs.density_iterations() / per);
-    result.counters.emplace_back("neighbours_per_particle", rhs.pair_interactions() / per);
+    const double per = static_cast<double>(updates);
+    result.counters.emplace_back("h_iterations_per_particle", iterations / per);
+    result.counters.emplace_back("neighbours_per_particle", pairs / per);
     // How the density pass found its candidates (density.list_skin): from a
     // kept list, a list built anew, or a search of the cells.
     const GatherCache<D>& cache = rhs.gather_cache();
-    const double found = static_cast<double>(cache.reused + cache.built + cache.searched);
+    const std::int64_t reused = comm.sum(cache.reused), built = comm.sum(cache.built),
+                       searched = comm.sum(cache.searched);
+    const double found = static_cast<double>(reused + built + searched);
     if (found > 0) {
-      result.counters.emplace_back("density_lists_reused", cache.reused / found);
-      result.counters.emplace_back("density_lists_built", cache.built / found);
-      result.counters.emplace_back("density_epochs", static_cast<double>(cache.epochs));
+      result.counters.emplace_back("density_lists_reused", reused / found);
+      result.counters.emplace_back("density_lists_built", built / found);
+      result.counters.emplace_back("density_epochs", comm.max(static_cast<double>(cache.epochs)));
     }
   }
-  result.comparison = compare_with_exact<D>(scene, p, domain, time);
-  outputs.summary(result, integrator);
+  if (distributed) {
+    // What spreading the run cost (tools/mpi_scaling reads these).
+    const auto& t = decomposition->traffic();
+    const double owned = static_cast<double>(comm.sum(t.owned));
+    result.counters.emplace_back("ranks", comm.size());
+    result.counters.emplace_back("halo_per_owned", owned > 0 ? comm.sum(t.halo) / owned : 0.0);
+    result.counters.emplace_back("halo_bytes_per_step_per_rank",
+                                 static_cast<double>(comm.sum(t.bytes_sent)) / comm.size() /
+                                     std::max<double>(1, step - start.step));
+    result.counters.emplace_back("migrated", static_cast<double>(comm.sum(t.migrated)));
+    result.counters.emplace_back("repartitions", static_cast<double>(t.repartitions));
+    result.counters.emplace_back("halo_retries", static_cast<double>(t.retries));
+  }
+  on_every_rank(comm, [&] {
+    if (!root) return;
+    result.comparison = compare_with_exact<D>(scene, whole, domain, time);
+    outputs->summary(result, integrator);
+  });
   return result;
 }
 

@@ -10,6 +10,7 @@
 // particle's own radius, so a larger h searches more cells.
 #pragma once
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -61,7 +62,17 @@ class DensityError : public std::runtime_error {
 struct DensityStatistics {
   std::int64_t iterations = 0;          // Newton/bisection steps over all particles
   std::int64_t kernel_evaluations = 0;  // pair evaluations over all iterations
+  // The widest radius any particle took candidates from: every result depends
+  // on the particles within it alone (a distributed run's halo must reach it).
+  double widest_radius = 0.0;
 };
+
+// The starting h of a particle given none: eta times the mean spacing of n
+// particles in the box.
+template <int D>
+double spacing_guess(const Domain<D>& domain, Eigen::Index n, double eta) {
+  return eta * std::pow(domain.size().prod() / static_cast<double>(n), 1.0 / D);
+}
 
 // Updates smoothing_length (the initial values are the starting guesses;
 // zero or negative means "guess from the particle spacing"), density and

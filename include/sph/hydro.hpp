@@ -11,6 +11,8 @@
 // options, and an effect that is off adds nothing to it.
 #pragma once
 
+#include <functional>
+
 #include "sph/active_set.hpp"
 #include "sph/domain.hpp"
 #include "sph/effects.hpp"
@@ -38,6 +40,7 @@ template <int D>
 void compute_velocity_gradients(Particles<D>& particles, const Domain<D>& domain,
                                 const Kernel& kernel, const NeighbourList& neighbours,
                                 const GradientRequest& request = {},
-                                const ActiveSet* active = nullptr);
+                                const ActiveSet* active = nullptr,
+                                const std::function<void()>& after_sums = {});
 
 }  // namespace sph

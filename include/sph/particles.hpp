@@ -3,6 +3,8 @@
 // (size 0) unless that effect is enabled (see effects.hpp).
 #pragma once
 
+#include <array>
+
 #include "sph/types.hpp"
 
 namespace sph {
@@ -41,6 +43,41 @@ struct Particles {
   explicit Particles(Eigen::Index n) { resize(n); }
 
   Eigen::Index size() const { return mass.size(); }
+
+  // Calls visit(field) for every field above, in declaration order (the
+  // distributed run packs particles with it: a new field travels with them).
+  template <class Visit>
+  void for_each_field(Visit&& visit) {
+    visit(position), visit(velocity), visit(internal_energy), visit(mass), visit(id);
+    visit(smoothing_length), visit(density), visit(pressure), visit(sound_speed), visit(omega);
+    visit(acceleration), visit(du_dt), visit(signal_velocity);
+    visit(alpha), visit(velocity_divergence), visit(velocity_curl);
+    visit(velocity_divergence_previous), visit(viscosity_limiter), visit(alpha_u);
+    visit(energy_laplacian), visit(time_bin);
+  }
+
+  // Their names, in the same order.
+  static constexpr std::array<const char*, 21> field_names{"position",
+                                                           "velocity",
+                                                           "internal_energy",
+                                                           "mass",
+                                                           "id",
+                                                           "smoothing_length",
+                                                           "density",
+                                                           "pressure",
+                                                           "sound_speed",
+                                                           "omega",
+                                                           "acceleration",
+                                                           "du_dt",
+                                                           "signal_velocity",
+                                                           "alpha",
+                                                           "velocity_divergence",
+                                                           "velocity_curl",
+                                                           "velocity_divergence_previous",
+                                                           "viscosity_limiter",
+                                                           "alpha_u",
+                                                           "energy_laplacian",
+                                                           "time_bin"};
 
   void resize(Eigen::Index n) {
     position.setZero(D, n);

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <stdexcept>
 
 #include "sph/density.hpp"
@@ -32,6 +33,29 @@ class StateError : public std::runtime_error {
 };
 
 template <int D>
+class RightHandSide;
+
+// What a distributed run does between the passes of an evaluation: it
+// refreshes its copies of the neighbouring ranks' particles with what their
+// owners have just computed (parallel/decomposition.hpp).
+template <int D>
+struct PassHooks {
+  // After the density pass, before the pressures and the pair lists.
+  std::function<void(Particles<D>&, const DensityStatistics&)> after_density;
+  // After the gradient sums, before the Cullen & Dehnen limiter.
+  std::function<void(Particles<D>&)> after_gradient_sums;
+};
+
+// A run spread over ranks: evaluate() hands it the rank's own particles.
+template <int D>
+class Distribution {
+ public:
+  virtual ~Distribution() = default;
+  virtual void evaluate(RightHandSide<D>& rhs, Particles<D>& owned) = 0;
+  virtual double global_min(double x) const = 0;
+};
+
+template <int D>
 class RightHandSide {
  public:
   RightHandSide(Domain<D> domain, Kernel kernel, DensitySettings density, EquationOfState eos,
@@ -47,7 +71,17 @@ class RightHandSide {
   // pressure and sound speed follow its (predicted) u; the others keep h,
   // rho, Omega, acceleration, du/dt and signal velocity. neighbours() then
   // holds one row per active particle.
-  void evaluate_active(Particles<D>& particles, const std::vector<std::int32_t>& active);
+  // `hooks` (a distributed run) are called between the passes.
+  void evaluate_active(Particles<D>& particles, const std::vector<std::int32_t>& active,
+                       const PassHooks<D>* hooks = nullptr);
+  // From now on evaluate() hands the particles to `distribution` (which
+  // calls evaluate_active on its own particles and their neighbours').
+  void distribute(Distribution<D>* distribution) { distribution_ = distribution; }
+  // The minimum over every rank (of a time step).
+  double global_min(double x) const { return distribution_ ? distribution_->global_min(x) : x; }
+  // The particles are no longer those of the last evaluation (a distributed
+  // run's halo changed): the kept candidate lists are dropped.
+  void forget_kept_lists() { gather_cache_.ready = false; }
   // Asks the gradient pass for div v in every evaluation (individual time
   // steps predict the density of the particles that are not active from it).
   void require_velocity_divergence() { gradients_.velocity_gradients = true; }
@@ -96,6 +130,7 @@ class RightHandSide {
   GatherCache<D> gather_cache_;  // candidate lists kept between passes (density.list_skin)
   NeighbourList neighbours_;     // r < H max(h_i, h_j), for every pair loop
   DensityStatistics density_stats_;
+  Distribution<D>* distribution_ = nullptr;
   std::int64_t evaluations_ = 0;
   std::int64_t particle_updates_ = 0;
   std::int64_t pair_interactions_ = 0;

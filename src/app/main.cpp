@@ -6,6 +6,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -16,6 +17,7 @@
 #include "sph/interpolate.hpp"
 #include "sph/json.hpp"
 #include "sph/kernel.hpp"
+#include "sph/parallel/communicator.hpp"
 #include "sph/problems.hpp"
 #include "sph/provenance.hpp"
 #include "sph/registry.hpp"
@@ -138,6 +140,7 @@ int command_run(const std::string& scene_arg, const std::vector<std::string>& se
   options.heartbeat_seconds = log_interval;
   if (!restart.empty()) options.restart = fs::path(restart);
   const sph::RunResult r = sph::run_scene(scene, options);
+  if (!sph::Communicator::world().root()) return 0;  // rank 0 reports for all
   std::cout << "Scene '" << scene.name << "': " << r.particles << " particles, " << scene.dimension
             << "D, " << r.steps << " steps to t = " << r.end_time << "\n";
   std::cout << "Wall time " << std::setprecision(4) << r.wall_seconds << " s";
@@ -194,6 +197,57 @@ sph::PixelMap map_of(const fs::path& snapshot, const std::string& field, int pix
 
 // A text grid: one '#' line of key=value pairs, then ny rows of nx values
 // (row 0 at the lowest y), which numpy.loadtxt reads as it is.
+// Whether two snapshots hold the same particles bit for bit (every field the
+// snapshot stores), and the time and step; the code and run records may
+// differ. For checking that a run is reproducible: on other thread or rank
+// counts, or after a restart.
+template <int D>
+int diff_snapshots(const fs::path& a_path, const fs::path& b_path) {
+  sph::Snapshot<D> a = sph::read_snapshot<D>(a_path), b = sph::read_snapshot<D>(b_path);
+  auto differ = [&](const std::string& what) {
+    std::cout << a_path.string() << " and " << b_path.string() << " differ: " << what << "\n";
+    return 1;
+  };
+  if (a.particles.size() != b.particles.size()) return differ("particle count");
+  const auto& names = sph::Particles<D>::field_names;
+  std::vector<std::string> found;
+  if (a.info.time != b.info.time) found.push_back("time");
+  if (a.info.step != b.info.step) found.push_back("step");
+  std::size_t f = 0;
+  a.particles.for_each_field([&](auto& field) {
+    const std::size_t index = f++;
+    std::size_t g = 0;
+    b.particles.for_each_field([&](auto& other) {
+      if (g++ != index) return;
+      if constexpr (std::is_same_v<std::decay_t<decltype(field)>, std::decay_t<decltype(other)>>) {
+        const bool same =
+            field.size() == other.size() &&
+            std::memcmp(field.data(), other.data(),
+                        sizeof(*field.data()) * static_cast<std::size_t>(field.size())) == 0;
+        if (!same) found.push_back(names[index]);
+      }
+    });
+  });
+  if (!found.empty()) {
+    std::string list;
+    for (const auto& name : found) list += (list.empty() ? "" : ", ") + name;
+    return differ(list);
+  }
+  std::cout << a_path.string() << " and " << b_path.string() << ": the same " << a.particles.size()
+            << " particles, bit for bit, at t = " << a.info.time << "\n";
+  return 0;
+}
+
+int command_diff(const std::string& a, const std::string& b) {
+  const int d = sph::snapshot_dimension(a);
+  if (sph::snapshot_dimension(b) != d)
+    throw std::runtime_error(a + " is " + std::to_string(d) + "D but " + b + " is " +
+                             std::to_string(sph::snapshot_dimension(b)) + "D");
+  if (d == 1) return diff_snapshots<1>(a, b);
+  if (d == 2) return diff_snapshots<2>(a, b);
+  return diff_snapshots<3>(a, b);
+}
+
 int command_map(const std::string& snapshot, const std::string& field, int pixels, double z,
                 const std::string& out) {
   if (!fs::is_regular_file(snapshot))
@@ -219,6 +273,7 @@ int command_map(const std::string& snapshot, const std::string& field, int pixel
 }  // namespace
 
 int main(int argc, char** argv) {
+  sph::MpiSession mpi(argc, argv);  // a build with SPH_MPI=ON under mpirun: one rank each
   CLI::App app{"sph: smoothed particle hydrodynamics for standard gas-dynamics problems"};
   // The same entries as each snapshot's Code group and summary.json.
   app.set_version_flag("--version", [] {
@@ -283,6 +338,12 @@ int main(int argc, char** argv) {
   map->add_option("--z", map_z, "3D: height of the slice (default: the middle of the box)");
   map->add_option("--out", map_out, "text file to write (rows of pixel values)")->required();
 
+  auto* diff = app.add_subcommand(
+      "diff", "whether two snapshots hold the same particles, bit for bit (exit 1 if not)");
+  std::string diff_a, diff_b;
+  diff->add_option("first", diff_a, "snapshot file")->required();
+  diff->add_option("second", diff_b, "snapshot file")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -297,10 +358,15 @@ int main(int argc, char** argv) {
     if (*run)
       return command_run(scene_arg, sets, out, overwrite, dry_run, quiet, restart, log_interval);
     if (*map) return command_map(map_snapshot, map_field, map_pixels, map_z, map_out);
+    if (*diff) return command_diff(diff_a, diff_b);
     if (*compare) return command_compare(snapshot, compare_format, profile, samples);
   } catch (const sph::ConfigError& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    if (sph::Communicator::world().root()) std::cerr << "error: " << e.what() << "\n";
     return 2;
+  } catch (const sph::AgreedError& e) {
+    // Every rank has the same error: rank 0 says it.
+    if (sph::Communicator::world().root()) std::cerr << "error: " << e.what() << "\n";
+    return e.config() ? 2 : 1;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 1;

@@ -21,7 +21,7 @@ void Leapfrog<D>::initialise(Particles<D>& p, double /*time*/) {
 template <int D>
 StepTaken Leapfrog<D>::advance(Particles<D>& p, double time, double t_stop) {
   const double direction = t_stop >= time ? 1.0 : -1.0;
-  double dt = fixed_dt_ > 0.0 ? fixed_dt_ : global_time_step(p, settings_);
+  double dt = fixed_dt_ > 0.0 ? fixed_dt_ : rhs_.global_min(global_time_step(p, settings_));
   const double remaining = std::abs(t_stop - time);
   // Land on t_stop exactly; avoid a sliver of a step just before it.
   if (dt >= remaining * (1.0 - 1e-12))

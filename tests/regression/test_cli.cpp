@@ -310,6 +310,23 @@ TEST_F(Cli, DryRunPrintsTheResolvedSceneAndWritesNothing) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+// sph diff: the same run twice is the same bit for bit; a run with another
+// Courant number is not, and says which fields differ.
+TEST_F(Cli, DiffTellsSameRunsFromDifferentOnes) {
+  const std::string scene = "run sod --quiet --set problem.resolution=64 --set time.end=0.02 ";
+  ASSERT_EQ(run(scene + "--out " + quote(dir() / "a")).status, 0);
+  ASSERT_EQ(run(scene + "--out " + quote(dir() / "b")).status, 0);
+  ASSERT_EQ(run(scene + "--set integrator.cfl=0.2 --out " + quote(dir() / "c")).status, 0);
+  const std::string a = quote(dir() / "a" / "snapshot_0001.h5");
+  const Result same = run("diff " + a + " " + quote(dir() / "b" / "snapshot_0001.h5"));
+  EXPECT_EQ(same.status, 0) << same.out << same.err;
+  EXPECT_TRUE(contains(same.out, "bit for bit")) << same.out;
+  const Result other = run("diff " + a + " " + quote(dir() / "c" / "snapshot_0001.h5"));
+  EXPECT_EQ(other.status, 1) << other.out << other.err;
+  EXPECT_TRUE(contains(other.out, "differ: step, position, velocity")) << other.out;
+  EXPECT_EQ(run("diff " + a + " " + quote(dir() / "missing.h5")).status, 1);
+}
+
 TEST_F(Cli, SetOverridesAreTypeChecked) {
   const Result bad = run("run sod --dry-run --set kernel.eta=abc");
   EXPECT_EQ(bad.status, 2);

@@ -1,0 +1,84 @@
+// A run spread over the ranks of a Communicator: each rank owns the
+// particles in its box of an ORB partition (partition.hpp) and evaluates
+// them alone, on a local copy that adds the halo, the other ranks' particles
+// within reach of its own.
+//
+// Same answers on any number of ranks: the local copy is kept in particle-ID
+// order, and every pass sums a particle's neighbours in index order, so each
+// owned particle sees the same neighbours in the same order as in one
+// process, and its results are bit for bit the same. That holds because the
+// halo is complete for every pass:
+//   - it holds every particle within W of the rank's particles, where W is at
+//     least the widest radius the density pass took candidates from and
+//     H max h (checked after the density pass; a narrower W is widened and
+//     the evaluation done again);
+//   - between the passes the owners' new values are copied to the halo:
+//     h, rho and Omega after the density pass, the velocity gradients after
+//     the gradient sums (the Cullen & Dehnen limiter reads its neighbours'
+//     signs of div v).
+// Every particle field travels with a particle (Particles::for_each_field).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "sph/parallel/communicator.hpp"
+#include "sph/parallel/partition.hpp"
+#include "sph/right_hand_side.hpp"
+
+namespace sph {
+
+template <int D>
+class Decomposition final : public Distribution<D> {
+ public:
+  // `support` and `eta` are the kernel's (for the halo width and for h
+  // guesses the density pass would otherwise make from the local count).
+  // `rebalance`: repartition when the busiest rank has this many times the
+  // mean work.
+  Decomposition(const Communicator& comm, const Domain<D>& domain, double support, double eta,
+                double rebalance = 1.2);
+
+  // Every rank passes the whole state (in ID order); returns this rank's
+  // particles. Throws ConfigError on every rank if a rank would own none.
+  Particles<D> distribute(const Particles<D>& all);
+  // After a step: repartitions if the work is out of balance, then sends the
+  // particles that left this rank's box to their new owners. Collective.
+  void migrate(Particles<D>& owned);
+  // Every rank's particles in ID order on rank 0; empty elsewhere. Collective.
+  Particles<D> gather(Particles<D>& owned) const;
+
+  void evaluate(RightHandSide<D>& rhs, Particles<D>& owned) override;
+  double global_min(double x) const override { return comm_.min(x); }
+
+  // What the decomposition has cost, on this rank, over the run.
+  struct Traffic {
+    std::int64_t evaluations = 0;   // halo exchanges
+    std::int64_t owned = 0;         // owned particles, summed over evaluations
+    std::int64_t halo = 0;          // halo particles, summed over evaluations
+    std::int64_t bytes_sent = 0;    // halo, refreshes and migration
+    std::int64_t migrated = 0;      // particles sent to another owner
+    std::int64_t repartitions = 0;  // partitions made after the first
+    std::int64_t retries = 0;       // evaluations done again with a wider halo
+  };
+  const Traffic& traffic() const { return traffic_; }
+  const Partition<D>& partition() const { return partition_; }
+
+ private:
+  void refresh(Particles<D>& local, const std::vector<ScalarArray Particles<D>::*>& fields);
+  void repartition(const Particles<D>& owned);
+
+  const Communicator& comm_;
+  Domain<D> domain_;
+  double support_, eta_, rebalance_;
+  Partition<D> partition_;
+  Particles<D> local_;                           // owned and halo, in ID order
+  std::vector<std::int32_t> owned_rows_;         // owned particle k is local row owned_rows_[k]
+  std::vector<std::vector<std::int32_t>> sent_;  // per rank: owned indices sent as halo
+  std::vector<std::vector<std::int32_t>> halo_rows_;  // per rank: local rows received from it
+  std::vector<std::int64_t> local_ids_;  // the last local copy's IDs (kept lists valid?)
+  std::vector<double> work_;             // per owned particle: 1 + neighbours, last evaluation
+  double width_factor_ = 1.25;           // W = factor x H max h
+  Traffic traffic_;
+};
+
+}  // namespace sph

@@ -1,0 +1,94 @@
+#!/usr/bin/env bash
+# The MPI build's checks (ctest label mpi), each run on loopback with
+# mpirun --oversubscribe: 4 ranks on 2 cores is fine for correctness.
+#   mpi_test.sh SPH CASE
+# Cases:
+#   same_sedov3d, same_sod3d  one process and 2, 3, 4 ranks give the same
+#                             final snapshot, bit for bit (sph diff)
+#   restart                   a snapshot of one process continues on 3 ranks,
+#                             and one of 2 ranks on one process, bit for bit
+#   too_many_ranks            more ranks than particles: one clear error from
+#                             rank 0, exit 2, no hang
+#   unwritable_output         an output folder nobody can create: one error,
+#                             non-zero exit, no hang
+#   individual_steps          refused on several ranks, with what would work
+set -euo pipefail
+SPH=$1
+CASE=$2
+export OMP_NUM_THREADS=1
+# Containers run as root; loopback needs no binding to cores.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+export OMPI_MCA_btl_vader_single_copy_mechanism=none OMPI_MCA_rmaps_base_oversubscribe=1
+WORK=$(mktemp -d)
+trap 'rm -rf "$WORK"' EXIT
+cd "$WORK"
+mpi() { local n=$1; shift; mpirun -n "$n" --oversubscribe --bind-to none "$SPH" "$@"; }
+fail() { echo "FAIL: $*"; exit 1; }
+
+same_answers() {
+  "$SPH" run "$@" --out one --quiet > /dev/null
+  local last
+  last=$(ls one/snapshot_*.h5 | tail -1)
+  for n in 2 3 4; do
+    mpi "$n" run "$@" --out "ranks$n" --quiet > /dev/null
+    "$SPH" diff "$last" "ranks$n/$(basename "$last")" || fail "$n ranks differ from one process"
+  done
+}
+
+case "$CASE" in
+  same_sedov3d)
+    # Cullen & Dehnen viscosity and switched conductivity: every halo refresh.
+    same_answers sedov --set problem.dimension=3 --set problem.resolution=16 --set time.end=0.02
+    ;;
+  same_sod3d)
+    same_answers sod --set problem.dimension=3 --set problem.resolution=64 --set time.end=0.05
+    ;;
+  restart)
+    S=(sedov --set problem.dimension=3 --set problem.resolution=16 --set time.end=0.02
+       --set output.every=0.01)
+    "$SPH" run "${S[@]}" --out one --quiet > /dev/null
+    mpi 3 run "${S[@]}" --restart one/snapshot_0001.h5 --out three --quiet > /dev/null
+    "$SPH" diff one/snapshot_0002.h5 three/snapshot_0002.h5 ||
+      fail "3 ranks continuing a one-process snapshot"
+    mpi 2 run "${S[@]}" --out two --quiet > /dev/null
+    "$SPH" run "${S[@]}" --restart two/snapshot_0001.h5 --out back --quiet > /dev/null
+    "$SPH" diff one/snapshot_0002.h5 back/snapshot_0002.h5 ||
+      fail "one process continuing a 2-rank snapshot"
+    ;;
+  too_many_ranks)
+    set +e
+    mpi 4 run uniform_box --set problem.dimension=1 --set problem.resolution=3 --out tiny \
+      > out.txt 2> err.txt
+    rc=$?
+    set -e
+    cat out.txt err.txt
+    [[ $rc -ne 0 ]] || fail "exit status 0"
+    [[ $(grep -c "ranks is more than" err.txt) -eq 1 ]] || fail "not one error line from rank 0"
+    [[ ! -e tiny ]] || fail "an output folder was made"
+    ;;
+  unwritable_output)
+    touch not_a_folder
+    set +e
+    mpi 2 run sod --set problem.dimension=2 --set problem.resolution=32 \
+      --out not_a_folder/out > out.txt 2> err.txt
+    rc=$?
+    set -e
+    cat out.txt err.txt
+    [[ $rc -ne 0 ]] || fail "exit status 0"
+    [[ $(grep -c "^error:" err.txt) -eq 1 ]] || fail "not one error line"
+    ;;
+  individual_steps)
+    set +e
+    mpi 2 run sedov --set problem.dimension=2 --set problem.resolution=32 \
+      --set integrator.leapfrog.time_steps='"individual"' --out ind > out.txt 2> err.txt
+    rc=$?
+    set -e
+    cat err.txt
+    [[ $rc -eq 2 ]] || fail "exit status $rc, not 2"
+    grep -q 'time_steps = "global" or one rank' err.txt || fail "no way out named"
+    ;;
+  *)
+    fail "unknown case $CASE"
+    ;;
+esac
+echo "ok: $CASE"
