@@ -55,8 +55,11 @@ void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::i
   // Every particle: the inactive ones keep rho, h and Omega of their last
   // evaluation but carry a predicted u, so their pressure follows it.
   eos_.apply(p);
-  active_symmetric_neighbours(p.position, p.smoothing_length, kernel_.support(), domain_, list,
-                              &gathered_, neighbours_);
+  if (hooks && hooks->global_step)
+    symmetric_rows_with_halo(p, domain_, kernel_, cells_, gathered_, active, neighbours_);
+  else
+    active_symmetric_neighbours(p.position, p.smoothing_length, kernel_.support(), domain_, list,
+                                &gathered_, neighbours_);
   effects_.for_each([&](const auto& effect) { effect.allocate(p); });
   if (gradients_.any()) {
     std::function<void()> after_sums;

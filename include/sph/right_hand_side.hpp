@@ -44,6 +44,10 @@ struct PassHooks {
   std::function<void(Particles<D>&, const DensityStatistics&)> after_density;
   // After the gradient sums, before the Cullen & Dehnen limiter.
   std::function<void(Particles<D>&)> after_gradient_sums;
+  // Every particle with a row is active (a global step): the pair rows are
+  // built as evaluate() builds them (symmetric_rows_with_halo), not as a
+  // sub-step's.
+  bool global_step = false;
 };
 
 // A run spread over ranks: evaluate() hands it the rank's own particles.

@@ -422,6 +422,7 @@ void Decomposition<D>::evaluate(RightHandSide<D>& rhs, Particles<D>& owned) {
     }
 
     PassHooks<D> hooks;
+    hooks.global_step = true;
     hooks.after_density = [&](Particles<D>& local, const DensityStatistics& stats) {
       comm_.agree("");
       double reach = stats.widest_radius;
