@@ -20,7 +20,17 @@ option(SPH_MPI "Build with MPI (OpenMPI): runs spread over ranks" OFF)
 
 # Every dependency comes from Debian's packages; nothing is downloaded.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+if(SPH_MPI)
+  # Debian's OpenMPI flavour of HDF5 (libhdf5-openmpi-dev, installed beside
+  # the serial one, which the default build keeps): snapshots are written by
+  # every rank at once.
+  set(HDF5_PREFER_PARALLEL TRUE)
+endif()
 find_package(HDF5 REQUIRED COMPONENTS C)
+if(SPH_MPI AND NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "SPH_MPI=ON needs the parallel HDF5 library (HDF5_IS_PARALLEL is false): "
+                      "apt-get install libhdf5-openmpi-dev")
+endif()
 find_package(SUNDIALS 6.4 REQUIRED)
 find_package(tomlplusplus 3.3 REQUIRED)
 find_package(CLI11 REQUIRED)

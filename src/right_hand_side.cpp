@@ -45,6 +45,10 @@ void RightHandSide<D>::evaluate(Particles<D>& p) {
 template <int D>
 void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::int32_t>& list,
                                        const PassHooks<D>* hooks) {
+  if (distribution_ && !hooks) {
+    distribution_->evaluate_active(*this, p, list);
+    return;
+  }
   const ActiveSet active = ActiveSet::of(list, p.size());
   for (Eigen::Index i = 0; i < p.size(); ++i) domain_.wrap(p.position.col(i));
   density_stats_ = compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_,
@@ -74,8 +78,18 @@ void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::i
 }
 
 template <int D>
-void RightHandSide<D>::find_active_neighbours(const Particles<D>& p,
+void RightHandSide<D>::find_active_neighbours(Particles<D>& p,
                                               const std::vector<std::int32_t>& list) {
+  if (distribution_) {
+    distribution_->find_neighbours(*this, p, list);
+    return;
+  }
+  find_local_neighbours(p, list);
+}
+
+template <int D>
+void RightHandSide<D>::find_local_neighbours(const Particles<D>& p,
+                                             const std::vector<std::int32_t>& list) {
   active_symmetric_neighbours(p.position, p.smoothing_length, kernel_.support(), domain_, list,
                               nullptr, neighbours_);
 }

@@ -93,7 +93,9 @@ bool cut_statistics(const fs::path& path, std::int64_t step) {
   return has_step;
 }
 
-SnapshotInfo make_info(const Scene& scene, double time, std::int64_t step) {
+}  // namespace
+
+SnapshotInfo snapshot_info(const Scene& scene, double time, std::int64_t step) {
   const Kernel& kernel = scene.kernel;
   SnapshotInfo info;
   info.time = time;
@@ -108,8 +110,6 @@ SnapshotInfo make_info(const Scene& scene, double time, std::int64_t step) {
   info.gamma = scene.eos.gamma;
   return info;
 }
-
-}  // namespace
 
 std::string snapshot_name(int index) {
   std::ostringstream out;
@@ -186,12 +186,30 @@ fs::path RunOutputs<D>::snapshot(int index, const Particles<D>& p, const Domain<
                                  double wall_seconds) {
   flush_statistics();
   const fs::path path = out_dir_ / snapshot_name(index);
-  SnapshotInfo info = make_info(scene_, time, step);
+  SnapshotInfo info = snapshot_info(scene_, time, step);
   info.run_summary = integrator.counters();
   info.run_summary.emplace_back("wall_seconds", wall_seconds);
   write_snapshot<D>(path, p, domain, info);
   write_xdmf_series(out_dir_ / kSeriesName, snapshots_in(out_dir_));
   return path;
+}
+
+template <int D>
+typename RunOutputs<D>::Collective RunOutputs<D>::begin_collective_snapshot(
+    int index, const Integrator<D>& integrator, double wall_seconds) {
+  flush_statistics();
+  Collective c;
+  c.path = out_dir_ / snapshot_name(index);
+  c.temporary = snapshot_temporary_path(c.path);
+  c.run_summary = integrator.counters();
+  c.run_summary.emplace_back("wall_seconds", wall_seconds);
+  return c;
+}
+
+template <int D>
+void RunOutputs<D>::end_collective_snapshot(const Collective& c) {
+  publish_collective_snapshot(c.temporary, c.path);
+  write_xdmf_series(out_dir_ / kSeriesName, snapshots_in(out_dir_));
 }
 
 template <int D>
@@ -201,7 +219,7 @@ void RunOutputs<D>::failure(const Particles<D>& p, const Domain<D>& domain, doub
   try {
     // The state may be part-way through a step (positions drifted,
     // velocities predicted): mark it so that --restart refuses it.
-    SnapshotInfo info = make_info(scene_, time, step);
+    SnapshotInfo info = snapshot_info(scene_, time, step);
     info.run_summary = integrator.counters();
     info.run_summary.emplace_back("diagnostic_mid_step", 1.0);
     write_snapshot<D>(out_dir_ / "failure.h5", p, domain, info);

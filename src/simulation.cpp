@@ -150,17 +150,13 @@ double momentum_error(double scale, const Totals& start, const Totals& end, int 
 }
 
 // A run on more than one rank supports what Decomposition distributes: the
-// leapfrog with global steps (each rank's own steps would need the active
-// sets exchanged, and ARKODE a parallel vector and error norm).
+// leapfrog, with global or individual steps (ARKODE would need a parallel
+// vector and error norm).
 void check_distributable(const Scene& scene, int ranks) {
-  const std::string where = "running on " + std::to_string(ranks) + " ranks: ";
   if (scene.integrator->name != "leapfrog")
-    throw ConfigError(where + "integrator.name = '" + scene.integrator->name +
+    throw ConfigError("running on " + std::to_string(ranks) + " ranks: integrator.name = '" +
+                      scene.integrator->name +
                       "' runs on one rank only; use integrator.name = \"leapfrog\" or one rank");
-  if (scene.config.string("integrator.leapfrog.time_steps") != "global")
-    throw ConfigError(where +
-                      "integrator.leapfrog.time_steps = \"individual\" runs on one rank only; "
-                      "use time_steps = \"global\" or one rank");
 }
 
 // The conserved totals over every rank (rank-ordered sums of each rank's
@@ -175,6 +171,26 @@ Totals global_totals(const Communicator& comm, const Particles<D>& p, const Effe
   t.potential = comm.sum(t.potential);
   for (double& m : t.momentum) m = comm.sum(m);
   return t;
+}
+
+// A run summary as text and back, exactly (17 significant digits), to
+// send rank 0's to the others.
+std::string encode_summary(const std::vector<std::pair<std::string, double>>& summary) {
+  std::ostringstream out;
+  out.precision(17);
+  for (const auto& [name, value] : summary) out << name << '\t' << value << '\n';
+  return out.str();
+}
+
+std::vector<std::pair<std::string, double>> decode_summary(const std::string& text) {
+  std::vector<std::pair<std::string, double>> summary;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const std::size_t tab = line.find('\t');
+    summary.emplace_back(line.substr(0, tab), std::strtod(line.c_str() + tab + 1, nullptr));
+  }
+  return summary;
 }
 
 // Runs `work` on every rank; a failure on any rank is thrown on all
@@ -258,13 +274,37 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   RunLog log(options.quiet || !root, scene.t_end, options.heartbeat_seconds);
   log.banner(run_banner(scene, result.particles, options.out_dir));
   auto snapshot = [&](int index) {
-    Particles<D> all = everything();
-    on_every_rank(comm, [&] {
-      if (!root) return;
-      const fs::path path = outputs->snapshot(index, distributed ? all : p, domain, time, step,
-                                              integrator, elapsed());
+    if (!distributed) {
+      const fs::path path = outputs->snapshot(index, p, domain, time, step, integrator, elapsed());
       log.snapshot(path.filename().string(), step, time, elapsed());
       result.snapshots.push_back(path);
+      return;
+    }
+    // Rank 0 names the file and its records; every rank writes its run of
+    // the particles in ID order at once (parallel HDF5); rank 0 publishes it.
+    typename RunOutputs<D>::Collective pending;
+    on_every_rank(comm, [&] {
+      if (root) pending = outputs->begin_collective_snapshot(index, integrator, elapsed());
+    });
+    const fs::path temporary = comm.broadcast(pending.temporary.string());
+    SnapshotInfo info = snapshot_info(scene, time, step);
+    info.run_summary = decode_summary(comm.broadcast(encode_summary(pending.run_summary)));
+    std::int64_t offset = 0, total = 0;
+    const Particles<D> slice = decomposition->slice_by_id(p, offset, total);
+    try {
+      on_every_rank(comm, [&] {
+        write_snapshot_collective<D>(temporary, slice, offset, total, domain, info);
+      });
+    } catch (const AgreedError&) {
+      std::error_code ignored;
+      if (root) fs::remove(temporary, ignored);
+      throw;
+    }
+    on_every_rank(comm, [&] {
+      if (!root) return;
+      outputs->end_collective_snapshot(pending);
+      log.snapshot(pending.path.filename().string(), step, time, elapsed());
+      result.snapshots.push_back(pending.path);
     });
   };
   // Each row counts the particle updates since the row before (rows are
@@ -301,7 +341,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
         ++step;
         const double dt = time - before;
         check_state();
-        if (distributed) decomposition->migrate(p);
+        if (distributed && integrator.synchronised()) decomposition->migrate(p);
         if (dt < scene.dt_floor && time < t_stop) {
           std::ostringstream out;
           out << "time-step collapse: dt = " << dt << " < time.dt_floor = " << scene.dt_floor
@@ -349,8 +389,11 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   const std::int64_t updates = comm.sum(rhs.particle_updates());
   const std::int64_t iterations = comm.sum(rhs.density_iterations());
   const std::int64_t pairs = comm.sum(rhs.pair_interactions());
-  for (auto& [name, value] : result.counters)
+  for (auto& [name, value] : result.counters) {
     if (name == "particle_updates") value = static_cast<double>(updates);
+    // Every rank has these (the bin_K_particles histograms are rank 0's).
+    if (name == "wake_ups") value = static_cast<double>(comm.sum(static_cast<std::int64_t>(value)));
+  }
   if (updates > 0) {
     // Per particle update: N per global step, the active ones with individual steps.
     const double per = static_cast<double>(updates);

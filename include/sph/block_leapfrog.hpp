@@ -56,6 +56,9 @@ class BlockLeapfrog final : public Integrator<D> {
   // snapshot without div v, from a run without a gradient pass, is
   // evaluated afresh).
   void resume(Particles<D>& particles, double time) override;
+  // Only between blocks (the output times): inside one each particle has a
+  // step of its own in progress.
+  bool synchronised() const override { return !in_block_; }
   double last_step() const override { return last_dt_; }
   // steps (sub-steps), particle_updates (the active particles over all
   // sub-steps), rhs_evaluations, wake_ups, min_step, max_step, and

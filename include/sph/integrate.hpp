@@ -56,6 +56,10 @@ class Integrator {
     }
     return taken.time;
   }
+  // Whether every particle's step has ended at the current time (its state
+  // belongs to no step in progress): a distributed run moves particles
+  // between ranks only then.
+  virtual bool synchronised() const { return true; }
   // The step the integrator would take next (for progress and statistics).
   virtual double last_step() const = 0;
   // Named counters for the run summary (steps, right-hand-side evaluations...).

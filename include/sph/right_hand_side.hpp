@@ -11,6 +11,7 @@
 // no global state: a future domain owns one.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <stdexcept>
@@ -50,13 +51,33 @@ struct PassHooks {
   bool global_step = false;
 };
 
-// A run spread over ranks: evaluate() hands it the rank's own particles.
+class Communicator;
+
+// A run spread over ranks: evaluate(), evaluate_active() and
+// find_active_neighbours() hand it the rank's own particles. The neighbour
+// rows are then of its local copy (owned and halo particles in ID order):
+// owned_of_rows() tells which are this rank's.
 template <int D>
 class Distribution {
  public:
   virtual ~Distribution() = default;
   virtual void evaluate(RightHandSide<D>& rhs, Particles<D>& owned) = 0;
+  virtual void evaluate_active(RightHandSide<D>& rhs, Particles<D>& owned,
+                               const std::vector<std::int32_t>& active) = 0;
+  virtual void find_neighbours(RightHandSide<D>& rhs, Particles<D>& owned,
+                               const std::vector<std::int32_t>& rows) = 0;
   virtual double global_min(double x) const = 0;
+  virtual const Communicator& communicator() const = 0;
+  // Per row of the local copy: the owned particle's index, or -1.
+  virtual const std::vector<std::int32_t>& owned_of_rows() const = 0;
+  // Per row of the local copy: `owned_values` of the particle, from its
+  // owner for the halo rows. Collective.
+  virtual std::vector<double> values_of_rows(const std::vector<double>& owned_values) = 0;
+  // Each request {row, a, b} about a halo row reaches the row's owner, which
+  // gets {its owned index, a, b} (in the order of the senders' ranks, then
+  // as sent). Collective.
+  virtual std::vector<std::array<double, 3>> send_to_owners(
+      const std::vector<std::array<double, 3>>& requests) = 0;
 };
 
 template <int D>
@@ -91,8 +112,11 @@ class RightHandSide {
   void require_velocity_divergence() { gradients_.velocity_gradients = true; }
   // The neighbour rows of `active` at the particles' current positions and
   // h, without evaluating (a restart's first limiter pass).
-  void find_active_neighbours(const Particles<D>& particles,
-                              const std::vector<std::int32_t>& active);
+  void find_active_neighbours(Particles<D>& particles, const std::vector<std::int32_t>& active);
+  // The same on this process's particles alone (a distributed run's local copy).
+  void find_local_neighbours(const Particles<D>& particles,
+                             const std::vector<std::int32_t>& active);
+  Distribution<D>* distribution() const { return distribution_; }
 
   // Lets every enabled effect advance its own state (the viscosity and
   // conductivity switches) over a step of length dt just taken; the state at

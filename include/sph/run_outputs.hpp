@@ -25,6 +25,7 @@
 #include "sph/problems.hpp"
 #include "sph/right_hand_side.hpp"
 #include "sph/scene.hpp"
+#include "sph/snapshot.hpp"
 
 namespace sph {
 
@@ -58,6 +59,9 @@ void prepare_output_directory(const std::filesystem::path& out_dir, bool overwri
 
 // "snapshot_0007.h5"
 std::string snapshot_name(int index);
+// What every snapshot of a scene records beside its particles (its run
+// summary is the caller's).
+SnapshotInfo snapshot_info(const Scene& scene, double time, std::int64_t step);
 
 template <int D>
 class RunOutputs {
@@ -79,6 +83,17 @@ class RunOutputs {
   std::filesystem::path snapshot(int index, const Particles<D>& particles, const Domain<D>& domain,
                                  double time, std::int64_t step, const Integrator<D>& integrator,
                                  double wall_seconds);
+  // A snapshot that every rank of a distributed run writes at once
+  // (write_snapshot_collective), in two halves on rank 0: where it goes and
+  // what its records say (statistics first reach the disk), then, after the
+  // ranks wrote it, published under its name with the series updated.
+  struct Collective {
+    std::filesystem::path path, temporary;
+    std::vector<std::pair<std::string, double>> run_summary;
+  };
+  Collective begin_collective_snapshot(int index, const Integrator<D>& integrator,
+                                       double wall_seconds);
+  void end_collective_snapshot(const Collective& snapshot);
   // The diagnostic snapshot of a failed run; reports on stderr, never throws.
   void failure(const Particles<D>& particles, const Domain<D>& domain, double time,
                std::int64_t step, const Integrator<D>& integrator) noexcept;

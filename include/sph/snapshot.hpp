@@ -63,6 +63,18 @@ template <int D>
 void write_snapshot(const std::filesystem::path& path, const Particles<D>& p,
                     const Domain<D>& domain, const SnapshotInfo& info);
 
+// The same file written by every rank of a distributed run at once
+// (parallel HDF5, MPI-IO), to `temporary`: each rank passes its run of the
+// particles in ID order, starting at place `offset` of `total`. Collective;
+// the MPI build only. Then rank 0 publishes it: renames it to `path` and
+// writes the XDMF beside it (removing the temporary if the rename fails).
+template <int D>
+void write_snapshot_collective(const std::filesystem::path& temporary, const Particles<D>& slice,
+                               std::int64_t offset, std::int64_t total, const Domain<D>& domain,
+                               const SnapshotInfo& info);
+void publish_collective_snapshot(const std::filesystem::path& temporary,
+                                 const std::filesystem::path& path);
+
 // XDMF (for ParaView and VisIt, which read these files only through one):
 // a Polyvertex grid of NumPart_ThisFile[0] points, XYZ geometry from
 // Coordinates, and every other PartType0 dataset (not the soft links) as a

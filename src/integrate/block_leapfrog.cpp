@@ -1,12 +1,14 @@
 #include "sph/block_leapfrog.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 
 #include "sph/json.hpp"
+#include "sph/parallel/communicator.hpp"
 
 namespace sph {
 
@@ -93,7 +95,9 @@ void BlockLeapfrog<D>::start_block(Particles<D>& p, double time, double t_stop) 
   h_begin_ = p.smoothing_length;
   p.time_bin.resize(n);
   const std::vector<std::int32_t> all = all_indices(n);
-  if (!rows_for_all_) rhs_.find_active_neighbours(p, all);  // each step ended at the block's end
+  // Each step ended at the block's end. A distributed run finds the rows on
+  // every rank alike (the particles may have moved to other ranks since).
+  if (!rows_for_all_ || rhs_.distribution()) rhs_.find_active_neighbours(p, all);
   in_block_ = true;
   begin_steps(p, all);
 }
@@ -101,15 +105,26 @@ void BlockLeapfrog<D>::start_block(Particles<D>& p, double time, double t_stop) 
 template <int D>
 void BlockLeapfrog<D>::begin_steps(Particles<D>& p, const std::vector<std::int32_t>& starting) {
   const NeighbourList& rows = rhs_.neighbours();
+  // On several ranks a row's entries are rows of the rank's local copy:
+  // neighbours of other ranks have their bins sent (values_of_rows) and
+  // their wake-ups applied by their owners (send_to_owners).
+  Distribution<D>* spread = rhs_.distribution();
   const Eigen::Index count = static_cast<Eigen::Index>(starting.size());
   // 1. Each starting particle's own bin, deep enough to be synchronised now.
   std::vector<int> bin(count);
-  for (Eigen::Index k = 0; k < count; ++k) {
-    const Eigen::Index i = starting[k];
-    int b = criterion_bin(p, i);
-    while (now_ % ticks_of(b) != 0) ++b;
-    bin[k] = b;
+  std::string failed;
+  try {
+    for (Eigen::Index k = 0; k < count; ++k) {
+      const Eigen::Index i = starting[k];
+      int b = criterion_bin(p, i);
+      while (now_ % ticks_of(b) != 0) ++b;
+      bin[k] = b;
+    }
+  } catch (const StateError& e) {
+    if (!spread) throw;
+    failed = e.what();
   }
+  if (spread) spread->communicator().agree(failed);
   if (settings_.limiter) {
     // 2. At most 4x its neighbours' steps: at least the deepest neighbour's
     //    bin less 2, iterated over the starting set until it settles (a
@@ -119,17 +134,26 @@ void BlockLeapfrog<D>::begin_steps(Particles<D>& p, const std::vector<std::int32
     for (Eigen::Index k = 0; k < count; ++k) row_of_[starting[k]] = static_cast<int>(k);
     for (bool changed = true; changed;) {
       changed = false;
+      std::vector<double> row_bin;  // spread: every local row's current bin
+      if (spread) {
+        std::vector<double> mine(static_cast<std::size_t>(p.size()));
+        for (Eigen::Index i = 0; i < p.size(); ++i)
+          mine[i] = row_of_[i] >= 0 ? bin[row_of_[i]] : bin_[i];
+        row_bin = spread->values_of_rows(mine);
+      }
       std::vector<int> next = bin;
       for (Eigen::Index k = 0; k < count; ++k)
         for (std::int64_t s = rows.offset[k]; s < rows.offset[k + 1]; ++s) {
           const std::int32_t j = rows.index[s];
-          const int bj = row_of_[j] >= 0 ? bin[row_of_[j]] : bin_[j];
+          const int bj =
+              spread ? static_cast<int>(row_bin[j]) : (row_of_[j] >= 0 ? bin[row_of_[j]] : bin_[j]);
           if (bj - 2 > next[k]) {
             next[k] = std::min(bj - 2, settings_.max_depth);
             changed = true;
           }
         }
       bin = std::move(next);
+      if (spread) changed = spread->communicator().max(changed ? 1.0 : 0.0) > 0.0;
     }
     for (Eigen::Index k = 0; k < count; ++k) row_of_[starting[k]] = -1;
   }
@@ -145,28 +169,49 @@ void BlockLeapfrog<D>::begin_steps(Particles<D>& p, const std::vector<std::int32
   }
   if (!settings_.limiter) return;
   // 4. Wake up sleeping neighbours whose steps are now more than 4x longer.
+  auto wake = [&](Eigen::Index j, int allowed) {
+    if (begin_[j] == now_ || bin_[j] >= allowed) return;  // starting now, or short enough
+    const std::int64_t ticks = ticks_of(allowed);
+    const std::int64_t end = (now_ / ticks + 1) * ticks;  // the next tick of the allowed bin
+    if (end >= end_[j]) return;
+    // The opening kick as if the step had been [begin, end] from the
+    // start, and the drift so far with that kick.
+    const double correction = 0.5 * static_cast<double>(end - end_[j]) * tick_;
+    const double drifted = static_cast<double>(now_ - begin_[j]) * tick_;
+    const Vec<D> dv = correction * p.acceleration.col(j);
+    v_half_.col(j) += dv;
+    u_half_[j] += correction * p.du_dt[j];
+    p.position.col(j) += drifted * dv;
+    end_[j] = end;
+    bin_[j] = allowed;
+    ++wake_ups_;
+  };
+  if (!spread) {
+    for (Eigen::Index k = 0; k < count; ++k)
+      for (std::int64_t s = rows.offset[k]; s < rows.offset[k + 1]; ++s)
+        wake(rows.index[s], bin_[starting[k]] - 2);
+    return;
+  }
+  // Spread: a neighbour is woken by its owner, by every waker in the order
+  // of the wakers' IDs, as one process takes them (increasing index).
+  const std::vector<std::int32_t>& owned_of = spread->owned_of_rows();
+  std::vector<std::array<double, 3>> mine, theirs;  // {particle or row, waker ID, allowed}
   for (Eigen::Index k = 0; k < count; ++k) {
-    const Eigen::Index i = starting[k];
-    const int allowed = bin_[i] - 2;
+    const double waker = static_cast<double>(p.id[starting[k]]);
+    const double allowed = bin_[starting[k]] - 2;
     for (std::int64_t s = rows.offset[k]; s < rows.offset[k + 1]; ++s) {
-      const std::int32_t j = rows.index[s];
-      if (begin_[j] == now_ || bin_[j] >= allowed) continue;  // starting now, or short enough
-      const std::int64_t ticks = ticks_of(allowed);
-      const std::int64_t end = (now_ / ticks + 1) * ticks;  // the next tick of the allowed bin
-      if (end >= end_[j]) continue;
-      // The opening kick as if the step had been [begin, end] from the
-      // start, and the drift so far with that kick.
-      const double correction = 0.5 * static_cast<double>(end - end_[j]) * tick_;
-      const double drifted = static_cast<double>(now_ - begin_[j]) * tick_;
-      const Vec<D> dv = correction * p.acceleration.col(j);
-      v_half_.col(j) += dv;
-      u_half_[j] += correction * p.du_dt[j];
-      p.position.col(j) += drifted * dv;
-      end_[j] = end;
-      bin_[j] = allowed;
-      ++wake_ups_;
+      const std::int32_t row = rows.index[s];
+      if (owned_of[row] >= 0)
+        mine.push_back({static_cast<double>(owned_of[row]), waker, allowed});
+      else
+        theirs.push_back({static_cast<double>(row), waker, allowed});
     }
   }
+  const std::vector<std::array<double, 3>> received = spread->send_to_owners(theirs);
+  mine.insert(mine.end(), received.begin(), received.end());
+  std::sort(mine.begin(), mine.end());
+  for (const auto& [j, waker, allowed] : mine)
+    wake(static_cast<Eigen::Index>(j), static_cast<int>(allowed));
 }
 
 template <int D>
@@ -178,6 +223,9 @@ StepTaken BlockLeapfrog<D>::advance(Particles<D>& p, double time, double t_stop)
   const Eigen::Index n = p.size();
   std::int64_t next = std::numeric_limits<std::int64_t>::max();
   for (Eigen::Index i = 0; i < n; ++i) next = std::min(next, end_[i]);
+  // Ticks are below 2^53: exact as doubles.
+  if (rhs_.distribution())
+    next = static_cast<std::int64_t>(rhs_.global_min(static_cast<double>(next)));
   const double t_now = time_of(now_), t_next = time_of(next);
   const double dt = t_next - t_now;
   // Drift every particle; predict v and u at t_next from its own step.

@@ -4,6 +4,9 @@
 
 #include <fcntl.h>
 #include <hdf5.h>
+#ifdef SPH_WITH_MPI
+#include <mpi.h>
+#endif
 #include <unistd.h>
 
 #include <algorithm>
@@ -284,6 +287,27 @@ class File {
                   "cannot create the file in memory");
   }
 
+#ifdef SPH_WITH_MPI
+  // A file every rank of MPI_COMM_WORLD writes at once (MPI-IO): each writes
+  // rows [offset, offset + its rows) of every particle dataset, of `total`.
+  // Collective: every rank makes the same calls in the same order.
+  void create_collective(std::int64_t offset, std::int64_t total) {
+    Hid fapl = check(H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "cannot create file access list");
+    check(H5Pset_libver_bounds(fapl.get(), H5F_LIBVER_EARLIEST, H5F_LIBVER_V18),
+          "cannot select the HDF5 1.8 file format");
+    check(H5Pset_fapl_mpio(fapl.get(), MPI_COMM_WORLD, MPI_INFO_NULL),
+          "cannot select the MPI-IO driver");
+    file_ = check(H5Fcreate(path_.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl.get()), H5Fclose,
+                  "cannot create the file");
+    collective_ = true;
+    offset_ = static_cast<hsize_t>(offset);
+    total_ = static_cast<hsize_t>(total);
+  }
+  void close() {
+    check(file_.close(), "cannot close the file");
+  }
+#endif
+
   // The bytes of the finished file; closes it (once, whatever happens).
   std::vector<char> image_and_close() {
     check(H5Fflush(file_.get(), H5F_SCOPE_GLOBAL), "cannot flush the file");
@@ -350,14 +374,30 @@ class File {
                      const T* values, hsize_t rows, hsize_t columns, const std::string& description,
                      const UnitPowers& units) const {
     const std::string what = "cannot write dataset " + where + "/" + name;
-    const std::array<hsize_t, 2> dims{rows, columns};
-    Hid space = check(H5Screate_simple(columns == 1 ? 1 : 2, dims.data(), nullptr), H5Sclose, what);
+    const int rank = columns == 1 ? 1 : 2;
+    const std::array<hsize_t, 2> dims{collective_ ? total_ : rows, columns};
+    Hid space = check(H5Screate_simple(rank, dims.data(), nullptr), H5Sclose, what);
     Hid dataset = check(H5Dcreate2(group, name.c_str(), H5Types<T>::file(), space.get(),
                                    H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                         H5Dclose, what);
-    if (rows > 0)
+    if (collective_) {
+#ifdef SPH_WITH_MPI
+      // This rank's rows of the whole; every rank writes, collectively.
+      const std::array<hsize_t, 2> start{offset_, 0}, count{rows, columns};
+      check(H5Sselect_hyperslab(space.get(), H5S_SELECT_SET, start.data(), nullptr, count.data(),
+                                nullptr),
+            what);
+      Hid memory = check(H5Screate_simple(rank, count.data(), nullptr), H5Sclose, what);
+      Hid transfer = check(H5Pcreate(H5P_DATASET_XFER), H5Pclose, what);
+      check(H5Pset_dxpl_mpio(transfer.get(), H5FD_MPIO_COLLECTIVE), what);
+      check(H5Dwrite(dataset.get(), H5Types<T>::memory(), memory.get(), space.get(), transfer.get(),
+                     values),
+            what);
+#endif
+    } else if (rows > 0) {
       check(H5Dwrite(dataset.get(), H5Types<T>::memory(), H5S_ALL, H5S_ALL, H5P_DEFAULT, values),
             what);
+    }
     write_unit_attributes(dataset.get(), where + "/" + name, description, units);
   }
 
@@ -525,6 +565,8 @@ class File {
  private:
   fs::path path_;
   std::string kind_;
+  bool collective_ = false;
+  hsize_t offset_ = 0, total_ = 0;
   bool input_ = false;
   Hid file_;
 };
@@ -540,8 +582,8 @@ std::array<double, 3> padded(const Eigen::Matrix<double, D, 1>& v, double fill) 
 
 template <int D>
 void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domain,
-                    const SnapshotInfo& info) {
-  const std::int64_t n = p.size();
+                    const SnapshotInfo& info, std::int64_t total) {
+  const std::int64_t n = total;  // in the file; p holds this rank's rows of them
   const Provenance& run = provenance();
   {
     Hid g = f.create_group("Header");
@@ -650,9 +692,9 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
   }
   {
     Hid g = f.create_group("PartType0");
-    const auto rows = static_cast<hsize_t>(n);
+    const auto rows = static_cast<hsize_t>(p.size());
     for (const Field<D>& field : field_table<D>()) {
-      if (field.optional && particle_count(p, field.member) != n) continue;
+      if (field.optional && particle_count(p, field.member) != p.size()) continue;
       std::visit(
           [&](auto member) {
             const auto& a = p.*member;
@@ -912,9 +954,42 @@ void write_snapshot(const fs::path& path, const Particles<D>& p, const Domain<D>
   }
 
   f.create();
-  write_contents(f, p, domain, info);
+  write_contents(f, p, domain, info, p.size());
   const std::vector<char> image = f.image_and_close();
   write_file_atomically(path, std::string_view(image.data(), image.size()), "snapshot");
+  write_snapshot_xdmf(path);
+}
+
+template <int D>
+void write_snapshot_collective(const fs::path& temporary, const Particles<D>& slice,
+                               std::int64_t offset, std::int64_t total, const Domain<D>& domain,
+                               const SnapshotInfo& info) {
+#ifdef SPH_WITH_MPI
+  silence_hdf5();
+  File f(temporary);
+  for (const Field<D>& field : field_table<D>()) {
+    const Eigen::Index count = particle_count(slice, field.member);
+    if (count != slice.size() && !(field.optional && count == 0))
+      f.fail(std::string("cannot write field ") + field.name + ": it has " + std::to_string(count) +
+             " entries for " + std::to_string(slice.size()) + " particles");
+  }
+  f.create_collective(offset, total);
+  write_contents(f, slice, domain, info, total);
+  f.close();
+#else
+  (void)temporary, (void)slice, (void)offset, (void)total, (void)domain, (void)info;
+  throw std::logic_error("a collective snapshot needs the MPI build (SPH_MPI=ON)");
+#endif
+}
+
+void publish_collective_snapshot(const fs::path& temporary, const fs::path& path) {
+  std::error_code ec;
+  fs::rename(temporary, path, ec);
+  if (ec) {
+    fs::remove(temporary, ec);
+    throw std::runtime_error("snapshot '" + path.string() + "': cannot rename " +
+                             temporary.string() + " to it: " + ec.message());
+  }
   write_snapshot_xdmf(path);
 }
 
@@ -1205,11 +1280,13 @@ InitialConditions<D> read_initial_conditions(const fs::path& path, double swift_
   return ic;
 }
 
-#define SPH_INSTANTIATE_SNAPSHOT(D)                                                       \
-  template void write_snapshot<D>(const fs::path&, const Particles<D>&, const Domain<D>&, \
-                                  const SnapshotInfo&);                                   \
-  template Snapshot<D> read_snapshot<D>(const fs::path&);                                 \
-  template InitialConditions<D> read_initial_conditions<D>(const fs::path&, double);
+#define SPH_INSTANTIATE_SNAPSHOT(D)                                                              \
+  template void write_snapshot<D>(const fs::path&, const Particles<D>&, const Domain<D>&,        \
+                                  const SnapshotInfo&);                                          \
+  template Snapshot<D> read_snapshot<D>(const fs::path&);                                        \
+  template InitialConditions<D> read_initial_conditions<D>(const fs::path&, double);             \
+  template void write_snapshot_collective<D>(const fs::path&, const Particles<D>&, std::int64_t, \
+                                             std::int64_t, const Domain<D>&, const SnapshotInfo&);
 SPH_INSTANTIATE_SNAPSHOT(1)
 SPH_INSTANTIATE_SNAPSHOT(2)
 SPH_INSTANTIATE_SNAPSHOT(3)

@@ -121,6 +121,15 @@ std::vector<double> Communicator::all_gather(const std::vector<double>& mine,
   return all;
 }
 
+std::string Communicator::broadcast(const std::string& text) const {
+  if (size_ == 1) return text;
+  int length = static_cast<int>(text.size());
+  MPI_Bcast(&length, 1, MPI_INT, 0, MPI_COMM_WORLD);
+  std::string out = rank_ == 0 ? text : std::string(static_cast<std::size_t>(length), ' ');
+  MPI_Bcast(out.data(), length, MPI_CHAR, 0, MPI_COMM_WORLD);
+  return out;
+}
+
 std::vector<double> Communicator::gather(const std::vector<double>& mine) const {
   if (size_ == 1) return mine;
   const int n = static_cast<int>(mine.size());
@@ -191,6 +200,8 @@ std::vector<double> Communicator::all_gather(const std::vector<double>& mine,
   counts.assign(1, static_cast<int>(mine.size()));
   return mine;
 }
+
+std::string Communicator::broadcast(const std::string& text) const { return text; }
 
 std::vector<double> Communicator::gather(const std::vector<double>& mine) const {
   return mine;

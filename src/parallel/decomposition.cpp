@@ -294,6 +294,40 @@ Particles<D> Decomposition<D>::gather(Particles<D>& owned) const {
 }
 
 template <int D>
+Particles<D> Decomposition<D>::slice_by_id(Particles<D>& owned, std::int64_t& offset,
+                                           std::int64_t& total) const {
+  const int ranks = comm_.size();
+  // Every ID on every rank (8 bytes a particle): each particle's place in
+  // ID order, so its run's rank. A sample sort would spare the memory.
+  std::vector<double> mine(static_cast<std::size_t>(owned.size()));
+  for (Eigen::Index i = 0; i < owned.size(); ++i) mine[i] = std::bit_cast<double>(owned.id[i]);
+  std::vector<int> counts;
+  const std::vector<double> all = comm_.all_gather(mine, counts);
+  std::vector<std::int64_t> ids(all.size());
+  for (std::size_t t = 0; t < all.size(); ++t) ids[t] = std::bit_cast<std::int64_t>(all[t]);
+  std::sort(ids.begin(), ids.end());
+  total = static_cast<std::int64_t>(ids.size());
+  auto first_of = [&](int r) { return total * r / ranks; };
+  offset = first_of(comm_.rank());
+  std::vector<std::vector<double>> to(ranks);
+  const double mask = static_cast<double>(field_mask(owned));
+  for (Eigen::Index i = 0; i < owned.size(); ++i) {
+    const auto place = static_cast<std::int64_t>(
+        std::lower_bound(ids.begin(), ids.end(), owned.id[i]) - ids.begin());
+    int r = static_cast<int>(place * ranks / total);  // then corrected for the rounding of first_of
+    while (r + 1 < ranks && place >= first_of(r + 1)) ++r;
+    while (r > 0 && place < first_of(r)) --r;
+    if (to[r].empty()) to[r].push_back(mask);
+    pack(owned, i, to[r]);
+  }
+  const std::vector<double> received = comm_.exchange(to, counts);
+  Particles<D> slice;
+  append_received(slice, received, counts);
+  sort_by_id(slice);
+  return slice;
+}
+
+template <int D>
 void Decomposition<D>::refresh(Particles<D>& local,
                                const std::vector<ScalarArray Particles<D>::*>& fields) {
   std::vector<ScalarArray Particles<D>::*> present;
@@ -320,11 +354,11 @@ void Decomposition<D>::refresh(Particles<D>& local,
 }
 
 template <int D>
-void Decomposition<D>::evaluate(RightHandSide<D>& rhs, Particles<D>& owned) {
+double Decomposition<D>::measure(Particles<D>& owned) {
   const int ranks = comm_.size(), me = comm_.rank();
   for (Eigen::Index i = 0; i < owned.size(); ++i) domain_.wrap(owned.position.col(i));
   // This rank's particles' box (the image nearest its partition box on a
-  // periodic axis: a particle may have drifted across the edge this step).
+  // periodic axis: a particle may have drifted across the edge).
   const Box<D>& own_box = partition_.box(me);
   std::vector<double> bounds(2 * D);
   for (int k = 0; k < D; ++k) {
@@ -352,79 +386,114 @@ void Decomposition<D>::evaluate(RightHandSide<D>& rhs, Particles<D>& owned) {
   }
   std::vector<int> counts;
   const std::vector<double> all_bounds = comm_.all_gather(bounds, counts);
-  std::vector<Box<D>> boxes(ranks);
+  boxes_.assign(ranks, {});
   for (int r = 0; r < ranks; ++r)
     for (int k = 0; k < D; ++k) {
-      boxes[r].lower[k] = all_bounds[2 * D * r + k];
-      boxes[r].upper[k] = all_bounds[2 * D * r + D + k];
+      boxes_[r].lower[k] = all_bounds[2 * D * r + k];
+      boxes_[r].upper[k] = all_bounds[2 * D * r + D + k];
     }
-  double width = width_factor_ * support_ * comm_.max(h_max);
+  return width_factor_ * support_ * comm_.max(h_max);
+}
 
+template <int D>
+void Decomposition<D>::assemble(RightHandSide<D>& rhs, Particles<D>& owned, double width) {
+  const int ranks = comm_.size(), me = comm_.rank();
+  // The halo: this rank's particles within `width` of another rank's.
+  sent_.assign(ranks, {});
+  std::vector<std::vector<double>> to(ranks);
+  const double mask = static_cast<double>(field_mask(owned));
+  for (Eigen::Index i = 0; i < owned.size(); ++i)
+    for (int r = 0; r < ranks; ++r) {
+      if (r == me || boxes_[r].lower[0] > boxes_[r].upper[0]) continue;  // rank r owns none
+      if (distance_to_box(domain_, Vec<D>(owned.position.col(i)), boxes_[r]) >= width) continue;
+      if (to[r].empty()) to[r].push_back(mask);
+      pack(owned, i, to[r]);
+      sent_[r].push_back(static_cast<std::int32_t>(i));
+    }
+  for (const auto& message : to)
+    traffic_.bytes_sent += 8 * static_cast<std::int64_t>(message.size());
+  std::vector<int> counts;
+  const std::vector<double> received = comm_.exchange(to, counts);
+
+  // The local copy: owned and halo together in ID order. Each message is in
+  // ID order; the halo as a whole is sorted, remembering where each came from.
+  Particles<D> halo;
+  append_received(halo, received, counts);
+  const Eigen::Index n_owned = owned.size(), n_halo = halo.size();
+  if (n_owned > 0 && n_halo > 0 && field_mask(halo) != field_mask(owned))
+    throw std::logic_error("halo particles carry other fields than this rank's");
+  std::vector<int> origin;
+  origin.reserve(static_cast<std::size_t>(n_halo));
+  {
+    const int words = n_halo > 0 ? words_per_particle(halo) : 1;
+    for (int r = 0; r < ranks; ++r)
+      origin.insert(origin.end(), counts[r] > 0 ? (counts[r] - 1) / words : 0, r);
+  }
+  std::vector<std::int32_t> by_id(static_cast<std::size_t>(n_halo));
+  std::iota(by_id.begin(), by_id.end(), 0);
+  std::sort(by_id.begin(), by_id.end(),
+            [&](std::int32_t a, std::int32_t b) { return halo.id[a] < halo.id[b]; });
+  const std::uint32_t local_mask =
+      n_owned > 0 ? field_mask(owned) : (n_halo > 0 ? field_mask(halo) : 0u);
+  allocate(local_, local_mask, n_owned + n_halo);
+  owned_rows_.assign(static_cast<std::size_t>(n_owned), 0);
+  owned_of_row_.assign(static_cast<std::size_t>(n_owned + n_halo), -1);
+  origin_of_row_.assign(static_cast<std::size_t>(n_owned + n_halo), me);
+  halo_rows_.assign(ranks, {});
+  Eigen::Index a = 0, b = 0, row = 0;
+  while (a < n_owned || b < n_halo) {
+    const bool take_owned = b == n_halo || (a < n_owned && owned.id[a] < halo.id[by_id[b]]);
+    if (take_owned) {
+      copy_particle(owned, a, local_, row);
+      owned_of_row_[row] = static_cast<std::int32_t>(a);
+      owned_rows_[a++] = static_cast<std::int32_t>(row++);
+    } else {
+      // Rank r's particles keep their order: the order r sent them in.
+      const std::int32_t m = by_id[b++];
+      copy_particle(halo, m, local_, row);
+      origin_of_row_[row] = origin[m];
+      halo_rows_[origin[m]].push_back(static_cast<std::int32_t>(row++));
+    }
+  }
+  const std::vector<std::int64_t> ids(local_.id.data(), local_.id.data() + local_.size());
+  if (ids != local_ids_) {
+    rhs.forget_kept_lists();
+    local_ids_ = ids;
+  }
+  traffic_.evaluations += 1;
+  traffic_.owned += n_owned;
+  traffic_.halo += n_halo;
+}
+
+template <int D>
+void Decomposition<D>::evaluate(RightHandSide<D>& rhs, Particles<D>& owned) {
+  std::vector<std::int32_t> all(static_cast<std::size_t>(owned.size()));
+  std::iota(all.begin(), all.end(), 0);
+  evaluate_rows(rhs, owned, all, true);
+}
+
+template <int D>
+void Decomposition<D>::evaluate_active(RightHandSide<D>& rhs, Particles<D>& owned,
+                                       const std::vector<std::int32_t>& active) {
+  evaluate_rows(rhs, owned, active, false);
+}
+
+template <int D>
+void Decomposition<D>::evaluate_rows(RightHandSide<D>& rhs, Particles<D>& owned,
+                                     const std::vector<std::int32_t>& active, bool global_step) {
+  double width = measure(owned);
+  std::vector<std::int32_t> rows;
   for (;;) {
-    // The halo: this rank's particles within `width` of another rank's.
-    sent_.assign(ranks, {});
-    std::vector<std::vector<double>> to(ranks);
-    const double mask = static_cast<double>(field_mask(owned));
-    for (Eigen::Index i = 0; i < owned.size(); ++i)
-      for (int r = 0; r < ranks; ++r) {
-        if (r == me || boxes[r].lower[0] > boxes[r].upper[0]) continue;  // rank r owns none
-        if (distance_to_box(domain_, Vec<D>(owned.position.col(i)), boxes[r]) >= width) continue;
-        if (to[r].empty()) to[r].push_back(mask);
-        pack(owned, i, to[r]);
-        sent_[r].push_back(static_cast<std::int32_t>(i));
-      }
-    for (const auto& message : to)
-      traffic_.bytes_sent += 8 * static_cast<std::int64_t>(message.size());
-    const std::vector<double> received = comm_.exchange(to, counts);
-
-    // The local copy: owned and halo together in ID order. Each message is in
-    // ID order; the halo as a whole is sorted, remembering where each came from.
-    Particles<D> halo;
-    append_received(halo, received, counts);
-    const Eigen::Index n_owned = owned.size(), n_halo = halo.size();
-    if (n_owned > 0 && n_halo > 0 && field_mask(halo) != field_mask(owned))
-      throw std::logic_error("halo particles carry other fields than this rank's");
-    std::vector<int> origin;
-    origin.reserve(static_cast<std::size_t>(n_halo));
-    {
-      const int words = n_halo > 0 ? words_per_particle(halo) : 1;
-      for (int r = 0; r < ranks; ++r)
-        origin.insert(origin.end(), counts[r] > 0 ? (counts[r] - 1) / words : 0, r);
-    }
-    std::vector<std::int32_t> by_id(static_cast<std::size_t>(n_halo));
-    std::iota(by_id.begin(), by_id.end(), 0);
-    std::sort(by_id.begin(), by_id.end(),
-              [&](std::int32_t a, std::int32_t b) { return halo.id[a] < halo.id[b]; });
-    const std::uint32_t local_mask =
-        n_owned > 0 ? field_mask(owned) : (n_halo > 0 ? field_mask(halo) : 0u);
-    allocate(local_, local_mask, n_owned + n_halo);
-    owned_rows_.assign(static_cast<std::size_t>(n_owned), 0);
-    halo_rows_.assign(ranks, {});
-    {
-      Eigen::Index a = 0, b = 0, row = 0;
-      while (a < n_owned || b < n_halo) {
-        const bool take_owned = b == n_halo || (a < n_owned && owned.id[a] < halo.id[by_id[b]]);
-        if (take_owned) {
-          copy_particle(owned, a, local_, row);
-          owned_rows_[a++] = static_cast<std::int32_t>(row++);
-        } else {
-          // Rank r's particles keep their order: the order r sent them in.
-          const std::int32_t m = by_id[b++];
-          copy_particle(halo, m, local_, row);
-          halo_rows_[origin[m]].push_back(static_cast<std::int32_t>(row++));
-        }
-      }
-    }
-    const std::vector<std::int64_t> ids(local_.id.data(), local_.id.data() + local_.size());
-    if (ids != local_ids_) {
-      rhs.forget_kept_lists();
-      local_ids_ = ids;
-    }
-
+    assemble(rhs, owned, width);
+    rows.clear();
+    for (const std::int32_t k : active) rows.push_back(owned_rows_[k]);
     PassHooks<D> hooks;
-    hooks.global_step = true;
+    hooks.global_step = global_step;
     hooks.after_density = [&](Particles<D>& local, const DensityStatistics& stats) {
       comm_.agree("");
+      // The halo must hold every particle within the reach of the pair rows:
+      // the density pass's widest search and H h of any particle of this
+      // rank (a sub-step's inactive ones keep theirs).
       double reach = stats.widest_radius;
       for (const std::int32_t row : owned_rows_)
         reach = std::max(reach, support_ * local.smoothing_length[row]);
@@ -439,7 +508,7 @@ void Decomposition<D>::evaluate(RightHandSide<D>& rhs, Particles<D>& owned) {
                       &Particles<D>::energy_laplacian});
     };
     try {
-      rhs.evaluate_active(local_, owned_rows_, &hooks);
+      rhs.evaluate_active(local_, rows, &hooks);
     } catch (const HaloTooNarrow& narrow) {
       width = width_factor_ * narrow.needed;
       ++traffic_.retries;
@@ -447,17 +516,23 @@ void Decomposition<D>::evaluate(RightHandSide<D>& rhs, Particles<D>& owned) {
     } catch (const AgreedError&) {
       throw;
     } catch (const ConfigError& e) {
-      comm_.agree(std::string("bad input: ") + e.what(), true);
+      comm_.agree(e.what(), true);
     } catch (const std::exception& e) {
       comm_.agree(std::string(e.what()).empty() ? "evaluation failed" : e.what());
     }
     comm_.agree("");
-    traffic_.evaluations += 1;
-    traffic_.owned += n_owned;
-    traffic_.halo += n_halo;
     break;
   }
-  // Back to the owned particles, with every field the evaluation allocated.
+  copy_back(owned);
+  const NeighbourList& list = rhs.neighbours();
+  work_.resize(static_cast<std::size_t>(owned.size()), 1.0);
+  for (std::size_t k = 0; k < active.size(); ++k)
+    work_[active[k]] = 1.0 + static_cast<double>(list.offset[k + 1] - list.offset[k]);
+}
+
+template <int D>
+void Decomposition<D>::copy_back(Particles<D>& owned) {
+  // Every field the evaluation allocated comes back too.
   const Eigen::Index n_owned = owned.size();
   if (field_mask(local_) != field_mask(owned) && n_owned > 0) {
     Particles<D> grown;
@@ -466,10 +541,67 @@ void Decomposition<D>::evaluate(RightHandSide<D>& rhs, Particles<D>& owned) {
     owned = std::move(grown);
   }
   for (Eigen::Index k = 0; k < n_owned; ++k) copy_particle(local_, owned_rows_[k], owned, k);
-  const NeighbourList& rows = rhs.neighbours();
-  work_.resize(static_cast<std::size_t>(n_owned));
-  for (Eigen::Index k = 0; k < n_owned; ++k)
-    work_[k] = 1.0 + static_cast<double>(rows.offset[k + 1] - rows.offset[k]);
+}
+
+template <int D>
+void Decomposition<D>::find_neighbours(RightHandSide<D>& rhs, Particles<D>& owned,
+                                       const std::vector<std::int32_t>& list) {
+  // No pass changes h here: the halo of the current h is complete.
+  assemble(rhs, owned, measure(owned));
+  std::vector<std::int32_t> rows;
+  for (const std::int32_t k : list) rows.push_back(owned_rows_[k]);
+  std::string error;
+  try {
+    rhs.find_local_neighbours(local_, rows);
+  } catch (const std::exception& e) {
+    error = std::string(e.what()).empty() ? "neighbour search failed" : e.what();
+  }
+  comm_.agree(error);
+}
+
+template <int D>
+std::vector<double> Decomposition<D>::values_of_rows(const std::vector<double>& owned_values) {
+  const int ranks = comm_.size();
+  std::vector<double> values(owned_of_row_.size(), 0.0);
+  for (std::size_t row = 0; row < owned_of_row_.size(); ++row)
+    if (owned_of_row_[row] >= 0) values[row] = owned_values[owned_of_row_[row]];
+  std::vector<std::vector<double>> to(ranks);
+  for (int r = 0; r < ranks; ++r)
+    for (const std::int32_t k : sent_[r]) to[r].push_back(owned_values[k]);
+  std::vector<int> counts;
+  const std::vector<double> received = comm_.exchange(to, counts);
+  std::size_t offset = 0;
+  for (int r = 0; r < ranks; ++r)
+    for (const std::int32_t row : halo_rows_[r]) values[row] = received[offset++];
+  return values;
+}
+
+template <int D>
+std::vector<std::array<double, 3>> Decomposition<D>::send_to_owners(
+    const std::vector<std::array<double, 3>>& requests) {
+  const int ranks = comm_.size();
+  std::vector<std::vector<double>> to(ranks);
+  for (const auto& [row, a, b] : requests) {
+    const auto r = static_cast<std::size_t>(row);
+    to[origin_of_row_[r]].insert(to[origin_of_row_[r]].end(),
+                                 {static_cast<double>(local_.id[r]), a, b});
+  }
+  std::vector<int> counts;
+  const std::vector<double> received = comm_.exchange(to, counts);
+  std::vector<std::array<double, 3>> mine;
+  const std::int64_t* ids = local_.id.data();
+  for (std::size_t t = 0; t + 2 < received.size(); t += 3) {
+    const auto id = static_cast<std::int64_t>(received[t]);
+    const std::int64_t* at = std::lower_bound(ids, ids + local_.size(), id);
+    const std::int32_t k = at == ids + local_.size() || *at != id
+                               ? -1
+                               : owned_of_row_[static_cast<std::size_t>(at - ids)];
+    if (k < 0)
+      throw std::logic_error("a request for particle " + std::to_string(id) +
+                             " reached a rank that does not own it");
+    mine.push_back({static_cast<double>(k), received[t + 1], received[t + 2]});
+  }
+  return mine;
 }
 
 template class Decomposition<1>;

@@ -6,12 +6,15 @@
 #   same_sedov3d, same_sod3d  one process and 2, 3, 4 ranks give the same
 #                             final snapshot, bit for bit (sph diff)
 #   restart                   a snapshot of one process continues on 3 ranks,
-#                             and one of 2 ranks on one process, bit for bit
+#                             and one of 2 ranks on one process, bit for bit,
+#                             with global and with individual steps
 #   too_many_ranks            more ranks than particles: one clear error from
 #                             rank 0, exit 2, no hang
 #   unwritable_output         an output folder nobody can create: one error,
 #                             non-zero exit, no hang
-#   individual_steps          refused on several ranks, with what would work
+#   same_sedov3d_individual,  the same with individual time steps (the wake-up
+#   same_sod3d_individual     limiter across ranks)
+#   arkode                    refused on several ranks, with what would work
 set -euo pipefail
 SPH=$1
 CASE=$2
@@ -43,17 +46,29 @@ case "$CASE" in
   same_sod3d)
     same_answers sod --set problem.dimension=3 --set problem.resolution=64 --set time.end=0.05
     ;;
+  same_sedov3d_individual)
+    same_answers sedov --set problem.dimension=3 --set problem.resolution=16 --set time.end=0.02 \
+      --set integrator.leapfrog.time_steps='"individual"'
+    ;;
+  same_sod3d_individual)
+    same_answers sod --set problem.dimension=3 --set problem.resolution=64 --set time.end=0.05 \
+      --set integrator.leapfrog.time_steps='"individual"'
+    ;;
   restart)
-    S=(sedov --set problem.dimension=3 --set problem.resolution=16 --set time.end=0.02
-       --set output.every=0.01)
-    "$SPH" run "${S[@]}" --out one --quiet > /dev/null
-    mpi 3 run "${S[@]}" --restart one/snapshot_0001.h5 --out three --quiet > /dev/null
-    "$SPH" diff one/snapshot_0002.h5 three/snapshot_0002.h5 ||
-      fail "3 ranks continuing a one-process snapshot"
-    mpi 2 run "${S[@]}" --out two --quiet > /dev/null
-    "$SPH" run "${S[@]}" --restart two/snapshot_0001.h5 --out back --quiet > /dev/null
-    "$SPH" diff one/snapshot_0002.h5 back/snapshot_0002.h5 ||
-      fail "one process continuing a 2-rank snapshot"
+    for steps in global individual; do
+      S=(sedov --set problem.dimension=3 --set problem.resolution=16 --set time.end=0.02
+         --set output.every=0.01 --set integrator.leapfrog.time_steps="\"$steps\"")
+      "$SPH" run "${S[@]}" --out "one_$steps" --quiet > /dev/null
+      mpi 3 run "${S[@]}" --restart "one_$steps/snapshot_0001.h5" --out "three_$steps" \
+        --quiet > /dev/null
+      "$SPH" diff "one_$steps/snapshot_0002.h5" "three_$steps/snapshot_0002.h5" ||
+        fail "3 ranks continuing a one-process snapshot ($steps steps)"
+      mpi 2 run "${S[@]}" --out "two_$steps" --quiet > /dev/null
+      "$SPH" run "${S[@]}" --restart "two_$steps/snapshot_0001.h5" --out "back_$steps" \
+        --quiet > /dev/null
+      "$SPH" diff "one_$steps/snapshot_0002.h5" "back_$steps/snapshot_0002.h5" ||
+        fail "one process continuing a 2-rank snapshot ($steps steps)"
+    done
     ;;
   too_many_ranks)
     set +e
@@ -77,15 +92,17 @@ case "$CASE" in
     [[ $rc -ne 0 ]] || fail "exit status 0"
     [[ $(grep -c "^error:" err.txt) -eq 1 ]] || fail "not one error line"
     ;;
-  individual_steps)
+  arkode)
     set +e
-    mpi 2 run sedov --set problem.dimension=2 --set problem.resolution=32 \
-      --set integrator.leapfrog.time_steps='"individual"' --out ind > out.txt 2> err.txt
+    mpi 2 run sod --set problem.dimension=2 --set problem.resolution=32 \
+      --set integrator.name='"arkode"' --out ark > out.txt 2> err.txt
     rc=$?
     set -e
     cat err.txt
     [[ $rc -eq 2 ]] || fail "exit status $rc, not 2"
-    grep -q 'time_steps = "global" or one rank' err.txt || fail "no way out named"
+    [[ $(grep -c "^error:" err.txt) -eq 1 ]] || fail "not one error line"
+    grep -q 'use integrator.name = "leapfrog" or one rank' err.txt || fail "no way out named"
+    [[ ! -e ark ]] || fail "an output folder was made"
     ;;
   *)
     fail "unknown case $CASE"

@@ -7,7 +7,7 @@ SPH_PACKAGES=(cmake g++ make clang-format libeigen3-dev libhdf5-dev libsundials-
               libgtest-dev libbenchmark-dev libcli11-dev
               python3 python3-h5py python3-numpy python3-matplotlib python3-yt)
 # The optional MPI build (tools/check --mpi): OpenMPI and its compilers.
-SPH_MPI_PACKAGES=(libopenmpi-dev openmpi-bin)
+SPH_MPI_PACKAGES=(libopenmpi-dev openmpi-bin libhdf5-openmpi-dev)
 # Readers whose tests skip, saying why, when they are missing; installed by
 # tools/check only with SPH_OPTIONAL_READERS=1 (ParaView is about 400 MB).
 SPH_OPTIONAL_PACKAGES=(python3-paraview splash)

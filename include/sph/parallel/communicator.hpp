@@ -51,6 +51,8 @@ class Communicator {
                                std::vector<int>& counts) const;
   // Every rank's words, in rank order, on every rank.
   std::vector<double> all_gather(const std::vector<double>& mine, std::vector<int>& counts) const;
+  // Rank 0's text, on every rank.
+  std::string broadcast(const std::string& text) const;
   // Every rank's words, in rank order, on rank 0 (empty elsewhere).
   std::vector<double> gather(const std::vector<double>& mine) const;
 

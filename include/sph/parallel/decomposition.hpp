@@ -46,9 +46,22 @@ class Decomposition final : public Distribution<D> {
   void migrate(Particles<D>& owned);
   // Every rank's particles in ID order on rank 0; empty elsewhere. Collective.
   Particles<D> gather(Particles<D>& owned) const;
+  // The particles in ID order cut into one run per rank (rank r holds the
+  // r-th ~N/P of them), for a collective write; `offset` is the run's first
+  // place in ID order and `total` N. Collective.
+  Particles<D> slice_by_id(Particles<D>& owned, std::int64_t& offset, std::int64_t& total) const;
 
   void evaluate(RightHandSide<D>& rhs, Particles<D>& owned) override;
+  void evaluate_active(RightHandSide<D>& rhs, Particles<D>& owned,
+                       const std::vector<std::int32_t>& active) override;
+  void find_neighbours(RightHandSide<D>& rhs, Particles<D>& owned,
+                       const std::vector<std::int32_t>& rows) override;
   double global_min(double x) const override { return comm_.min(x); }
+  const Communicator& communicator() const override { return comm_; }
+  const std::vector<std::int32_t>& owned_of_rows() const override { return owned_of_row_; }
+  std::vector<double> values_of_rows(const std::vector<double>& owned_values) override;
+  std::vector<std::array<double, 3>> send_to_owners(
+      const std::vector<std::array<double, 3>>& requests) override;
 
   // What the decomposition has cost, on this rank, over the run.
   struct Traffic {
@@ -64,6 +77,14 @@ class Decomposition final : public Distribution<D> {
   const Partition<D>& partition() const { return partition_; }
 
  private:
+  // Every rank's box of its particles (boxes_) and the halo width they need.
+  double measure(Particles<D>& owned);
+  // The local copy of the owned particles and those of other ranks within
+  // `width` of them.
+  void assemble(RightHandSide<D>& rhs, Particles<D>& owned, double width);
+  void evaluate_rows(RightHandSide<D>& rhs, Particles<D>& owned,
+                     const std::vector<std::int32_t>& active, bool global_step);
+  void copy_back(Particles<D>& owned);
   void refresh(Particles<D>& local, const std::vector<ScalarArray Particles<D>::*>& fields);
   void repartition(const Particles<D>& owned);
 
@@ -73,6 +94,9 @@ class Decomposition final : public Distribution<D> {
   Partition<D> partition_;
   Particles<D> local_;                           // owned and halo, in ID order
   std::vector<std::int32_t> owned_rows_;         // owned particle k is local row owned_rows_[k]
+  std::vector<std::int32_t> owned_of_row_;       // local row -> owned index, -1 for the halo
+  std::vector<int> origin_of_row_;               // local row -> its owner's rank
+  std::vector<Box<D>> boxes_;                    // each rank's particles' box (measure)
   std::vector<std::vector<std::int32_t>> sent_;  // per rank: owned indices sent as halo
   std::vector<std::vector<std::int32_t>> halo_rows_;  // per rank: local rows received from it
   std::vector<std::int64_t> local_ids_;  // the last local copy's IDs (kept lists valid?)
