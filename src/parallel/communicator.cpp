@@ -201,7 +201,9 @@ std::vector<double> Communicator::all_gather(const std::vector<double>& mine,
   return mine;
 }
 
-std::string Communicator::broadcast(const std::string& text) const { return text; }
+std::string Communicator::broadcast(const std::string& text) const {
+  return text;
+}
 
 std::vector<double> Communicator::gather(const std::vector<double>& mine) const {
   return mine;
