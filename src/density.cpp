@@ -622,15 +622,23 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
 template <int D>
 void symmetric_rows_with_halo(const Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                               const CellList<D>& cells, const NeighbourList& gathered,
-                              const ActiveSet& active, NeighbourList& list) {
+                              const ActiveSet& active, NeighbourList& list,
+                              const std::vector<std::pair<std::int32_t, std::int32_t>>* given) {
   const Eigen::Index n = p.size(), rows = active.size();
   const double support = kernel.support();
   const MinimumImage<D> image(domain);
   std::vector<std::int32_t> row_of(static_cast<std::size_t>(n), -1);
   for (Eigen::Index k = 0; k < rows; ++k) row_of[active.index(k)] = static_cast<std::int32_t>(k);
+  // Only an other j with a larger h than some row's particle can reach one
+  // that does not reach it (r >= H h_i needs h_j > h_i): the rest have
+  // nothing to add and are not searched.
+  double h_rows = std::numeric_limits<double>::infinity();
+  for (Eigen::Index k = 0; k < rows; ++k)
+    h_rows = std::min(h_rows, p.smoothing_length[active.index(k)]);
   std::vector<std::int32_t> others;
   for (Eigen::Index j = 0; j < n; ++j)
-    if (row_of[j] < 0) others.push_back(static_cast<std::int32_t>(j));
+    if (!given && row_of[j] < 0 && p.smoothing_length[j] > h_rows)
+      others.push_back(static_cast<std::int32_t>(j));
   // (row, j) entries a row lacks: j has the larger h, r_ij >= H h_i. Found
   // per thread, then sorted, so the result does not depend on threads.
   std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> found(omp_get_max_threads());
@@ -664,6 +672,9 @@ void symmetric_rows_with_halo(const Particles<D>& p, const Domain<D>& domain, co
   }
   std::vector<std::pair<std::int32_t, std::int32_t>> added;
   for (const auto& f : found) added.insert(added.end(), f.begin(), f.end());
+  if (given)
+    for (const auto& [i, j] : *given)
+      if (row_of[i] >= 0) added.emplace_back(row_of[i], j);
   std::sort(added.begin(), added.end());
   list.offset.assign(rows + 1, 0);
   list.index.clear();
@@ -699,10 +710,11 @@ template DensityStatistics compute_density<3>(Particles<3>&, const Domain<3>&, c
                                               const DensitySettings&, CellList<3>&, NeighbourList*,
                                               const ActiveSet*, GatherCache<3>*);
 
-#define SPH_INSTANTIATE(D)                                                                        \
-  template void symmetric_rows_with_halo<D>(const Particles<D>&, const Domain<D>&, const Kernel&, \
-                                            const CellList<D>&, const NeighbourList&,             \
-                                            const ActiveSet&, NeighbourList&);
+#define SPH_INSTANTIATE(D)                                                      \
+  template void symmetric_rows_with_halo<D>(                                    \
+      const Particles<D>&, const Domain<D>&, const Kernel&, const CellList<D>&, \
+      const NeighbourList&, const ActiveSet&, NeighbourList&,                   \
+      const std::vector<std::pair<std::int32_t, std::int32_t>>*);
 SPH_INSTANTIATE(1)
 SPH_INSTANTIATE(2)
 SPH_INSTANTIATE(3)

@@ -55,12 +55,13 @@ void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::i
                                    &active, &gather_cache_);
   density_iterations_ += density_stats_.iterations;
   density_kernel_evaluations_ += density_stats_.kernel_evaluations;
-  if (hooks) hooks->after_density(p, density_stats_);
+  if (hooks) hooks->after_density(p, density_stats_, gathered_);
   // Every particle: the inactive ones keep rho, h and Omega of their last
   // evaluation but carry a predicted u, so their pressure follows it.
   eos_.apply(p);
   if (hooks && hooks->global_step)
-    symmetric_rows_with_halo(p, domain_, kernel_, cells_, gathered_, active, neighbours_);
+    symmetric_rows_with_halo(p, domain_, kernel_, cells_, gathered_, active, neighbours_,
+                             hooks->halo_entries);
   else
     active_symmetric_neighbours(p.position, p.smoothing_length, kernel_.support(), domain_, list,
                                 &gathered_, neighbours_);

@@ -13,6 +13,8 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "sph/active_set.hpp"
 #include "sph/domain.hpp"
@@ -96,11 +98,13 @@ DensityStatistics compute_density(Particles<D>& particles, const Domain<D>& doma
 // the rows symmetric_from_gathered would give if every particle had been
 // solved: each row's own entries, those of the active j whose rows hold i
 // with r >= H h_i, and those of the others j found by the search their
-// gather rows would have made (the same distances).
+// gather rows would have made (the same distances). With `given`, the
+// others' entries are those pairs (i, j) instead (their owners took them
+// from j's gather row: r_ij >= H h_i), and nothing is searched.
 template <int D>
-void symmetric_rows_with_halo(const Particles<D>& particles, const Domain<D>& domain,
-                              const Kernel& kernel, const CellList<D>& cells,
-                              const NeighbourList& gathered, const ActiveSet& active,
-                              NeighbourList& list);
+void symmetric_rows_with_halo(
+    const Particles<D>& particles, const Domain<D>& domain, const Kernel& kernel,
+    const CellList<D>& cells, const NeighbourList& gathered, const ActiveSet& active,
+    NeighbourList& list, const std::vector<std::pair<std::int32_t, std::int32_t>>* given = nullptr);
 
 }  // namespace sph

@@ -42,13 +42,17 @@ class RightHandSide;
 template <int D>
 struct PassHooks {
   // After the density pass, before the pressures and the pair lists.
-  std::function<void(Particles<D>&, const DensityStatistics&)> after_density;
+  std::function<void(Particles<D>&, const DensityStatistics&, const NeighbourList& gathered)>
+      after_density;
   // After the gradient sums, before the Cullen & Dehnen limiter.
   std::function<void(Particles<D>&)> after_gradient_sums;
   // Every particle with a row is active (a global step): the pair rows are
   // built as evaluate() builds them (symmetric_rows_with_halo), not as a
   // sub-step's.
   bool global_step = false;
+  // The other particles' entries of the pair rows, (i, j) with r_ij >= H h_i
+  // from j's gather row on its owner (filled by after_density); null: search.
+  const std::vector<std::pair<std::int32_t, std::int32_t>>* halo_entries = nullptr;
 };
 
 class Communicator;

@@ -45,17 +45,28 @@ void allocate(Particles<D>& p, std::uint32_t mask, Eigen::Index n) {
   });
 }
 
+// Appends particle i's fields to `out` (sized once per particle: a
+// push_back per word cost a tenth of a rank's time).
 template <int D>
 void pack(Particles<D>& p, Eigen::Index i, std::vector<double>& out) {
+  std::size_t words = 0;
+  p.for_each_field([&](auto& field) {
+    using Field = std::decay_t<decltype(field)>;
+    if (field.size() > 0) words += words_of<Field>();
+  });
+  const std::size_t at = out.size();
+  if (out.capacity() < at + words) out.reserve(2 * (at + words));
+  out.resize(at + words);
+  double* w = out.data() + at;
   p.for_each_field([&](auto& field) {
     using Field = std::decay_t<decltype(field)>;
     if (field.size() == 0) return;
     if constexpr (std::is_same_v<typename Field::Scalar, std::int64_t>)
-      out.push_back(std::bit_cast<double>(field[i]));
+      *w++ = std::bit_cast<double>(field[i]);
     else if constexpr (words_of<Field>() == 1)
-      out.push_back(field[i]);
+      *w++ = field[i];
     else
-      for (int k = 0; k < words_of<Field>(); ++k) out.push_back(field(k, i));
+      for (int k = 0; k < words_of<Field>(); ++k) *w++ = field(k, i);
   });
 }
 
@@ -489,7 +500,9 @@ void Decomposition<D>::evaluate_rows(RightHandSide<D>& rhs, Particles<D>& owned,
     for (const std::int32_t k : active) rows.push_back(owned_rows_[k]);
     PassHooks<D> hooks;
     hooks.global_step = global_step;
-    hooks.after_density = [&](Particles<D>& local, const DensityStatistics& stats) {
+    hooks.halo_entries = global_step ? &halo_entries_ : nullptr;
+    hooks.after_density = [&](Particles<D>& local, const DensityStatistics& stats,
+                              const NeighbourList& gathered) {
       comm_.agree("");
       // The halo must hold every particle within the reach of the pair rows:
       // the density pass's widest search and H h of any particle of this
@@ -501,6 +514,7 @@ void Decomposition<D>::evaluate_rows(RightHandSide<D>& rhs, Particles<D>& owned,
       if (reach >= width) throw HaloTooNarrow{reach};
       refresh(local,
               {&Particles<D>::smoothing_length, &Particles<D>::density, &Particles<D>::omega});
+      if (global_step) find_halo_entries(local, gathered, rows);
     };
     hooks.after_gradient_sums = [&](Particles<D>& local) {
       comm_.agree("");
@@ -528,6 +542,42 @@ void Decomposition<D>::evaluate_rows(RightHandSide<D>& rhs, Particles<D>& owned,
   work_.resize(static_cast<std::size_t>(owned.size()), 1.0);
   for (std::size_t k = 0; k < active.size(); ++k)
     work_[active[k]] = 1.0 + static_cast<double>(list.offset[k + 1] - list.offset[k]);
+}
+
+template <int D>
+void Decomposition<D>::find_halo_entries(const Particles<D>& local, const NeighbourList& gathered,
+                                         const std::vector<std::int32_t>& rows) {
+  // Rank R's rows need (i, j) for its particle i and a j of this rank when
+  // r_ij < H h_j but r_ij >= H h_i: i is in j's gather row here, as a halo
+  // particle. Sent as IDs; every j sent is in R's halo (r_ij < H h_j <= W).
+  const int ranks = comm_.size();
+  std::vector<std::vector<double>> to(ranks);
+  for (std::size_t k = 0; k < rows.size(); ++k)
+    for (std::int64_t s = gathered.offset[k]; s < gathered.offset[k + 1]; ++s) {
+      const std::int32_t i = gathered.index[s];
+      if (owned_of_row_[i] >= 0 || gathered.distance[s] < support_ * local.smoothing_length[i])
+        continue;
+      to[origin_of_row_[i]].insert(
+          to[origin_of_row_[i]].end(),
+          {std::bit_cast<double>(local.id[i]), std::bit_cast<double>(local.id[rows[k]])});
+    }
+  for (const auto& message : to)
+    traffic_.bytes_sent += 8 * static_cast<std::int64_t>(message.size());
+  std::vector<int> counts;
+  const std::vector<double> received = comm_.exchange(to, counts);
+  const std::int64_t* ids = local.id.data();
+  const std::int64_t* end = ids + local.size();
+  auto row_of = [&](double word) {
+    const auto id = std::bit_cast<std::int64_t>(word);
+    const std::int64_t* at = std::lower_bound(ids, end, id);
+    if (at == end || *at != id)
+      throw std::logic_error("a pair entry names particle " + std::to_string(id) +
+                             ", which is not in this rank's local copy");
+    return static_cast<std::int32_t>(at - ids);
+  };
+  halo_entries_.clear();
+  for (std::size_t t = 0; t + 1 < received.size(); t += 2)
+    halo_entries_.emplace_back(row_of(received[t]), row_of(received[t + 1]));
 }
 
 template <int D>

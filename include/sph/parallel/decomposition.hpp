@@ -85,6 +85,11 @@ class Decomposition final : public Distribution<D> {
   void evaluate_rows(RightHandSide<D>& rhs, Particles<D>& owned,
                      const std::vector<std::int32_t>& active, bool global_step);
   void copy_back(Particles<D>& owned);
+  // After the density pass of a global step: the pair entries other ranks'
+  // rows need from this rank's gather rows, sent, and those sent here kept
+  // in halo_entries_ (local rows).
+  void find_halo_entries(const Particles<D>& local, const NeighbourList& gathered,
+                         const std::vector<std::int32_t>& rows);
   void refresh(Particles<D>& local, const std::vector<ScalarArray Particles<D>::*>& fields);
   void repartition(const Particles<D>& owned);
 
@@ -92,12 +97,13 @@ class Decomposition final : public Distribution<D> {
   Domain<D> domain_;
   double support_, eta_, rebalance_;
   Partition<D> partition_;
-  Particles<D> local_;                           // owned and halo, in ID order
-  std::vector<std::int32_t> owned_rows_;         // owned particle k is local row owned_rows_[k]
-  std::vector<std::int32_t> owned_of_row_;       // local row -> owned index, -1 for the halo
-  std::vector<int> origin_of_row_;               // local row -> its owner's rank
-  std::vector<Box<D>> boxes_;                    // each rank's particles' box (measure)
-  std::vector<std::vector<std::int32_t>> sent_;  // per rank: owned indices sent as halo
+  Particles<D> local_;                      // owned and halo, in ID order
+  std::vector<std::int32_t> owned_rows_;    // owned particle k is local row owned_rows_[k]
+  std::vector<std::int32_t> owned_of_row_;  // local row -> owned index, -1 for the halo
+  std::vector<int> origin_of_row_;          // local row -> its owner's rank
+  std::vector<Box<D>> boxes_;               // each rank's particles' box (measure)
+  std::vector<std::pair<std::int32_t, std::int32_t>> halo_entries_;  // (i, j) from j's owner
+  std::vector<std::vector<std::int32_t>> sent_;       // per rank: owned indices sent as halo
   std::vector<std::vector<std::int32_t>> halo_rows_;  // per rank: local rows received from it
   std::vector<std::int64_t> local_ids_;  // the last local copy's IDs (kept lists valid?)
   std::vector<double> work_;             // per owned particle: 1 + neighbours, last evaluation
