@@ -45,22 +45,26 @@ void allocate(Particles<D>& p, std::uint32_t mask, Eigen::Index n) {
   });
 }
 
-// Appends particle i's fields to `out` (sized once per particle: a
-// push_back per word cost a tenth of a rank's time).
+// Appends particle i's fields of `mask` (those allocated) to `out`, sized
+// once per particle: a push_back per word cost a tenth of a rank's time.
 template <int D>
-void pack(Particles<D>& p, Eigen::Index i, std::vector<double>& out) {
+void pack(Particles<D>& p, Eigen::Index i, std::vector<double>& out, std::uint32_t mask = ~0u) {
   std::size_t words = 0;
+  int f = 0;
   p.for_each_field([&](auto& field) {
     using Field = std::decay_t<decltype(field)>;
-    if (field.size() > 0) words += words_of<Field>();
+    if (field.size() > 0 && ((mask >> f) & 1u)) words += words_of<Field>();
+    ++f;
   });
   const std::size_t at = out.size();
   if (out.capacity() < at + words) out.reserve(2 * (at + words));
   out.resize(at + words);
   double* w = out.data() + at;
+  f = 0;
   p.for_each_field([&](auto& field) {
     using Field = std::decay_t<decltype(field)>;
-    if (field.size() == 0) return;
+    const bool wanted = (mask >> f++) & 1u;
+    if (field.size() == 0 || !wanted) return;
     if constexpr (std::is_same_v<typename Field::Scalar, std::int64_t>)
       *w++ = std::bit_cast<double>(field[i]);
     else if constexpr (words_of<Field>() == 1)
@@ -71,10 +75,12 @@ void pack(Particles<D>& p, Eigen::Index i, std::vector<double>& out) {
 }
 
 template <int D>
-const double* unpack(const double* in, Particles<D>& p, Eigen::Index i) {
+const double* unpack(const double* in, Particles<D>& p, Eigen::Index i, std::uint32_t mask = ~0u) {
+  int f = 0;
   p.for_each_field([&](auto& field) {
     using Field = std::decay_t<decltype(field)>;
-    if (field.size() == 0) return;
+    const bool wanted = (mask >> f++) & 1u;
+    if (field.size() == 0 || !wanted) return;
     if constexpr (std::is_same_v<typename Field::Scalar, std::int64_t>)
       field[i] = std::bit_cast<std::int64_t>(*in++);
     else if constexpr (words_of<Field>() == 1)
@@ -94,13 +100,40 @@ int words_per_particle(Particles<D>& p) {
   return words;
 }
 
-// Particle `from` of a into row `to` of b (b has a's fields allocated).
+// The fields of `mask` of particle `from` of a into row `to` of b (both
+// have them allocated).
 template <int D>
-void copy_particle(Particles<D>& a, Eigen::Index from, Particles<D>& b, Eigen::Index to) {
+void copy_particle(Particles<D>& a, Eigen::Index from, Particles<D>& b, Eigen::Index to,
+                   std::uint32_t mask = ~0u) {
   static thread_local std::vector<double> words;
   words.clear();
-  pack(a, from, words);
-  unpack(words.data(), b, to);
+  pack(a, from, words, mask);
+  unpack(words.data(), b, to, mask);
+}
+
+// The fields a halo particle brings at the start of an evaluation: what the
+// passes read of a neighbour before its owner's refreshes (position,
+// velocity, u, mass, ID, h, and the switches' alpha and alpha_u). Bits in
+// Particles::for_each_field's order.
+std::uint32_t halo_fields() {
+  std::uint32_t mask = 0;
+  for (int f : {0, 1, 2, 3, 4, 5, 13, 18}) mask |= 1u << f;
+  return mask;
+}
+
+// Every field not in `mask` set to NaN (IDs and bins to -1): a pass that
+// read a halo field nobody sent would then show it.
+template <int D>
+void poison_unsent(Particles<D>& p, std::uint32_t mask) {
+  int f = 0;
+  p.for_each_field([&](auto& field) {
+    using Field = std::decay_t<decltype(field)>;
+    if ((mask >> f++) & 1u) return;
+    if constexpr (std::is_same_v<typename Field::Scalar, std::int64_t>)
+      field.setConstant(-1);
+    else
+      field.setConstant(std::numeric_limits<double>::quiet_NaN());
+  });
 }
 
 // Messages start with the sender's field mask; every rank allocates the
@@ -412,13 +445,13 @@ void Decomposition<D>::assemble(RightHandSide<D>& rhs, Particles<D>& owned, doub
   // The halo: this rank's particles within `width` of another rank's.
   sent_.assign(ranks, {});
   std::vector<std::vector<double>> to(ranks);
-  const double mask = static_cast<double>(field_mask(owned));
+  const std::uint32_t sent_fields = field_mask(owned) & halo_fields();
   for (Eigen::Index i = 0; i < owned.size(); ++i)
     for (int r = 0; r < ranks; ++r) {
       if (r == me || boxes_[r].lower[0] > boxes_[r].upper[0]) continue;  // rank r owns none
       if (distance_to_box(domain_, Vec<D>(owned.position.col(i)), boxes_[r]) >= width) continue;
-      if (to[r].empty()) to[r].push_back(mask);
-      pack(owned, i, to[r]);
+      if (to[r].empty()) to[r].push_back(static_cast<double>(sent_fields));
+      pack(owned, i, to[r], sent_fields);
       sent_[r].push_back(static_cast<std::int32_t>(i));
     }
   for (const auto& message : to)
@@ -431,7 +464,8 @@ void Decomposition<D>::assemble(RightHandSide<D>& rhs, Particles<D>& owned, doub
   Particles<D> halo;
   append_received(halo, received, counts);
   const Eigen::Index n_owned = owned.size(), n_halo = halo.size();
-  if (n_owned > 0 && n_halo > 0 && field_mask(halo) != field_mask(owned))
+  const std::uint32_t halo_mask = n_halo > 0 ? field_mask(halo) : 0u;
+  if (n_owned > 0 && n_halo > 0 && halo_mask != (field_mask(owned) & halo_fields()))
     throw std::logic_error("halo particles carry other fields than this rank's");
   std::vector<int> origin;
   origin.reserve(static_cast<std::size_t>(n_halo));
@@ -447,6 +481,7 @@ void Decomposition<D>::assemble(RightHandSide<D>& rhs, Particles<D>& owned, doub
   const std::uint32_t local_mask =
       n_owned > 0 ? field_mask(owned) : (n_halo > 0 ? field_mask(halo) : 0u);
   allocate(local_, local_mask, n_owned + n_halo);
+  if (n_halo > 0) poison_unsent(local_, halo_mask);
   owned_rows_.assign(static_cast<std::size_t>(n_owned), 0);
   owned_of_row_.assign(static_cast<std::size_t>(n_owned + n_halo), -1);
   origin_of_row_.assign(static_cast<std::size_t>(n_owned + n_halo), me);
@@ -461,7 +496,7 @@ void Decomposition<D>::assemble(RightHandSide<D>& rhs, Particles<D>& owned, doub
     } else {
       // Rank r's particles keep their order: the order r sent them in.
       const std::int32_t m = by_id[b++];
-      copy_particle(halo, m, local_, row);
+      copy_particle(halo, m, local_, row, halo_mask);
       origin_of_row_[row] = origin[m];
       halo_rows_[origin[m]].push_back(static_cast<std::int32_t>(row++));
     }

@@ -15,6 +15,7 @@
 #   same_sedov3d_individual,  the same with individual time steps (the wake-up
 #   same_sod3d_individual     limiter across ranks)
 #   arkode                    refused on several ranks, with what would work
+#   scaling_tool              tools/mpi_scaling runs and prints its tables and model
 set -euo pipefail
 SPH=$1
 CASE=$2
@@ -103,6 +104,18 @@ case "$CASE" in
     [[ $(grep -c "^error:" err.txt) -eq 1 ]] || fail "not one error line"
     grep -q 'use integrator.name = "leapfrog" or one rank' err.txt || fail "no way out named"
     [[ ! -e ark ]] || fail "an output folder was made"
+    ;;
+  scaling_tool)
+    TOOLS=$(cd "$(dirname "${BASH_SOURCE[0]}")/../../tools" && pwd)
+    python3 "$TOOLS/mpi_scaling" --sph "$SPH" --ranks 1 2 --resolution 12 --per-rank 1000 \
+      --end 0.001 > scaling.txt
+    cat scaling.txt
+    for heading in "Strong scaling" "Weak scaling" "Model"; do
+      grep -q "$heading" scaling.txt || fail "no $heading table"
+    done
+    # Two ranks exchange a halo: its size and bytes are counted.
+    awk '$1 == 2 && $9 > 0 && $10 > 0 {found = 1} END {exit !found}' scaling.txt ||
+      fail "the 2-rank rows report no halo"
     ;;
   *)
     fail "unknown case $CASE"
