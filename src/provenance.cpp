@@ -7,6 +7,8 @@
 #include <array>
 #include <ctime>
 
+#include "sph/parallel/communicator.hpp"
+
 namespace sph {
 
 namespace build {
@@ -54,6 +56,8 @@ Provenance capture() {
   p.build_type = SPH_BUILD_TYPE;
   p.hdf5_version = hdf5_version();
   p.threads = omp_get_max_threads();
+  p.ranks = Communicator::world().size();
+  p.mpi_library = Communicator::library();
   p.host = host_name();
   const std::time_t now = std::time(nullptr);
   p.start_time = utc_time(now, "%Y-%m-%dT%H:%M:%SZ");
@@ -71,6 +75,8 @@ std::vector<std::pair<std::string, std::string>> Provenance::entries() const {
           {"build_type", build_type},
           {"hdf5_version", hdf5_version},
           {"threads", std::to_string(threads)},
+          {"ranks", std::to_string(ranks)},
+          {"mpi_library", mpi_library},
           {"host", host},
           {"start_time", start_time}};
 }

@@ -193,6 +193,26 @@ std::vector<std::pair<std::string, double>> decode_summary(const std::string& te
   return summary;
 }
 
+// The integrator counters that count particles (every rank has them),
+// summed over the ranks into `into` (rank 0's counters, say). The
+// bin_K_particles histograms stay as they are: their bins differ by rank.
+// Collective.
+void sum_over_ranks(const Communicator& comm,
+                    const std::vector<std::pair<std::string, double>>& own,
+                    std::vector<std::pair<std::string, double>>& into) {
+  if (comm.size() == 1) return;
+  for (const char* counted : {"particle_updates", "wake_ups"}) {
+    double mine = 0.0;
+    bool present = false;
+    for (const auto& [name, value] : own)
+      if (name == counted) mine = value, present = true;
+    if (!present) continue;  // the same integrator on every rank: absent on all
+    const double total = static_cast<double>(comm.sum(static_cast<std::int64_t>(mine)));
+    for (auto& [name, value] : into)
+      if (name == counted) value = total;
+  }
+}
+
 // Runs `work` on every rank; a failure on any rank is thrown on all
 // (Communicator::agree). On one rank, `work` runs as it is.
 template <class Work>
@@ -289,6 +309,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     const fs::path temporary = comm.broadcast(pending.temporary.string());
     SnapshotInfo info = snapshot_info(scene, time, step);
     info.run_summary = decode_summary(comm.broadcast(encode_summary(pending.run_summary)));
+    sum_over_ranks(comm, integrator.counters(), info.run_summary);
     std::int64_t offset = 0, total = 0;
     const Particles<D> slice = decomposition->slice_by_id(p, offset, total);
     try {
@@ -389,11 +410,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   const std::int64_t updates = comm.sum(rhs.particle_updates());
   const std::int64_t iterations = comm.sum(rhs.density_iterations());
   const std::int64_t pairs = comm.sum(rhs.pair_interactions());
-  for (auto& [name, value] : result.counters) {
-    if (name == "particle_updates") value = static_cast<double>(updates);
-    // Every rank has these (the bin_K_particles histograms are rank 0's).
-    if (name == "wake_ups") value = static_cast<double>(comm.sum(static_cast<std::int64_t>(value)));
-  }
+  sum_over_ranks(comm, integrator.counters(), result.counters);
   if (updates > 0) {
     // Per particle update: N per global step, the active ones with individual steps.
     const double per = static_cast<double>(updates);
@@ -415,7 +432,6 @@ RunResult run(const Scene& scene, const RunOptions& options) {
     // What spreading the run cost (tools/mpi_scaling reads these).
     const auto& t = decomposition->traffic();
     const double owned = static_cast<double>(comm.sum(t.owned));
-    result.counters.emplace_back("ranks", comm.size());
     result.counters.emplace_back("halo_per_owned", owned > 0 ? comm.sum(t.halo) / owned : 0.0);
     result.counters.emplace_back("halo_bytes_per_step_per_rank",
                                  static_cast<double>(comm.sum(t.bytes_sent)) / comm.size() /

@@ -1,9 +1,9 @@
 // Provenance: what built and ran this program, so that every output file says
 // where it came from. This module owns the version, the git revision of the
 // source tree at build time ("unknown" outside a git checkout), the compiler
-// and its flags, the OpenMP thread count, the host and the start time of the
-// process. `sph --version`, every snapshot (group Code) and summary.json show
-// the same entries, in the same order.
+// and its flags, the OpenMP thread count, the MPI ranks and library, the host
+// and the start time of the process. `sph --version`, every snapshot (group Code) and summary.json
+// show the same entries, in the same order.
 #pragma once
 
 #include <string>
@@ -20,6 +20,8 @@ struct Provenance {
   std::string build_type;        // CMake build type
   std::string hdf5_version;      // of the library linked
   int threads = 1;               // omp_get_max_threads() at the start
+  int ranks = 1;                 // MPI ranks of the run (1 without mpirun)
+  std::string mpi_library;       // the MPI library's name and version, or "none"
   std::string host;              // gethostname()
   std::string start_time;        // UTC, ISO 8601, e.g. "2026-12-15T21:03:07Z"
   std::string start_time_swift;  // the same in SWIFT's "%H:%M:%S %Y-%m-%d %Z"

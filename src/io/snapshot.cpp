@@ -635,7 +635,7 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
     f.write_string(h, "Code", "Compiler Name", run.compiler);
     f.write_string(h, "Code", "Compiler Version", run.compiler);
     f.write_string(h, "Code", "CFLAGS", run.compiler_flags);
-    f.write_string(h, "Code", "MPI library", "none");
+    f.write_string(h, "Code", "MPI library", run.mpi_library);
     f.write_string(h, "Code", "HDF5 library version", run.hdf5_version);
     f.write_string(h, "Code", "FFTW library version", "none");
     f.write_string(h, "Code", "GSL library version", "none");

@@ -38,6 +38,14 @@ bool Communicator::available() {
   return true;
 }
 
+std::string Communicator::library() {
+  char text[MPI_MAX_LIBRARY_VERSION_STRING];
+  int length = 0;
+  if (MPI_Get_library_version(text, &length) != MPI_SUCCESS) return "unknown";
+  const std::string version(text, static_cast<std::size_t>(length));
+  return version.substr(0, version.find_first_of(",\n"));
+}
+
 double Communicator::min(double x) const {
   if (size_ == 1) return x;
   double out = 0;
@@ -171,6 +179,10 @@ const Communicator& Communicator::world() {
 
 bool Communicator::available() {
   return false;
+}
+
+std::string Communicator::library() {
+  return "none";
 }
 double Communicator::min(double x) const {
   return x;

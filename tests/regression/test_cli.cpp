@@ -590,8 +590,8 @@ TEST_F(CliRun, VersionAndSummaryShowTheSameProvenance) {
       EXPECT_TRUE(contains(summary, sph::json_string(key) + ": " + sph::json_string(value)));
   }
   EXPECT_EQ(keys, (std::vector<std::string>{"version", "git_revision", "compiler", "compiler_flags",
-                                            "build_type", "hdf5_version", "threads", "host",
-                                            "start_time"}));
+                                            "build_type", "hdf5_version", "threads", "ranks",
+                                            "mpi_library", "host", "start_time"}));
   EXPECT_TRUE(contains(summary, "\"start_time\": \""));
 }
 

@@ -62,6 +62,8 @@ class Communicator {
 
   // Whether this build can run on more than one process.
   static bool available();
+  // The MPI library's own name and version (first line), or "none".
+  static std::string library();
 
  private:
   Communicator(int rank, int size) : rank_(rank), size_(size) {}
