@@ -50,6 +50,10 @@ Schema common_keys() {
                "candidate lists kept between steps reach this fraction beyond the gather radius "
                "(0: none kept); the results are the same, only the search's cost changes",
                0.0, 1.0),
+      real_key("parallel.rebalance", 1.2,
+               "on several ranks (MPI): cut the box again when the busiest rank has this many "
+               "times the mean work; the results are the same, only the balance changes",
+               1.0, 100.0),
       string_key("integrator.name", "leapfrog", "time integrator", names_of(integrator_entries())),
       real_key("integrator.cfl", 0.3, "Courant number C_cour: dt <= C_cour h / v_sig", 0.0, 1.0,
                true),
@@ -276,6 +280,7 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
   s.h_tolerance = c.real("density.tolerance");
   s.h_max_iterations = c.integer("density.max_iterations");
   s.list_skin = c.real("density.list_skin");
+  s.rebalance = c.real("parallel.rebalance");
   s.integrator = &find_component(integrator_entries(), c.string("integrator.name"), "integrator");
   s.time_steps = {c.real("integrator.cfl"), c.real("integrator.force_factor")};
   s.fixed_dt = c.real("integrator.fixed_dt");

@@ -262,7 +262,7 @@ RunResult run(const Scene& scene, const RunOptions& options) {
   Integrator<D>& integrator = solver.integrator();
   std::optional<Decomposition<D>> decomposition;
   if (distributed) {
-    decomposition.emplace(comm, domain, scene.kernel.support(), scene.eta);
+    decomposition.emplace(comm, domain, scene.kernel.support(), scene.eta, scene.rebalance);
     p = decomposition->distribute(p);  // the same ConfigError on every rank, or none
     rhs.distribute(&*decomposition);
   }

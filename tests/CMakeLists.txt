@@ -18,7 +18,7 @@ endforeach()
 
 # The MPI build's checks: scripts under mpirun (tests/mpi/mpi_test.sh).
 if(SPH_MPI)
-  foreach(case same_sedov3d same_sod3d same_sedov3d_individual same_sod3d_individual restart
+  foreach(case same_sedov3d same_sod3d same_sedov3d_individual same_sod3d_individual rebalance restart
                too_many_ranks unwritable_output arkode scaling_tool)
     add_test(NAME mpi.${case}
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_test.sh $<TARGET_FILE:sph> ${case})

@@ -48,6 +48,7 @@ struct Scene {
   double h_tolerance = 1e-6;
   long h_max_iterations = 50;
   double list_skin = 0.15;  // density.list_skin
+  double rebalance = 1.2;   // parallel.rebalance
 
   const IntegratorEntry* integrator = nullptr;  // the registry's entry, set by resolve
   TimeStepSettings time_steps;                  // integrator.cfl, integrator.force_factor

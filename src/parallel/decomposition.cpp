@@ -262,7 +262,7 @@ Particles<D> Decomposition<D>::distribute(const Particles<D>& all_in) {
   allocate(owned, field_mask(all), static_cast<Eigen::Index>(mine.size()));
   for (std::size_t k = 0; k < mine.size(); ++k)
     copy_particle(all, mine[k], owned, static_cast<Eigen::Index>(k));
-  work_.assign(mine.size(), 1.0);
+  work_.assign(mine.size(), 0.0);
   return owned;
 }
 
@@ -273,7 +273,8 @@ void Decomposition<D>::repartition(const Particles<D>& owned) {
   mine.reserve(static_cast<std::size_t>(owned.size()) * (D + 1));
   for (Eigen::Index i = 0; i < owned.size(); ++i) {
     for (int k = 0; k < D; ++k) mine.push_back(owned.position(k, i));
-    mine.push_back(i < static_cast<Eigen::Index>(work_.size()) ? work_[i] : 1.0);
+    // A particle not evaluated since the last partition still costs something.
+    mine.push_back(i < static_cast<Eigen::Index>(work_.size()) ? std::max(work_[i], 1.0) : 1.0);
   }
   std::vector<int> counts;
   const std::vector<double> all = comm_.all_gather(mine, counts);
@@ -316,7 +317,7 @@ void Decomposition<D>::migrate(Particles<D>& owned) {
   if (keep.size() != static_cast<std::size_t>(owned.size())) reorder(owned, keep);
   append_received(owned, received, counts);
   sort_by_id(owned);
-  work_.assign(static_cast<std::size_t>(owned.size()), 1.0);  // until the next evaluation
+  work_.assign(static_cast<std::size_t>(owned.size()), 0.0);  // summed by the evaluations
 }
 
 template <int D>
@@ -574,9 +575,11 @@ void Decomposition<D>::evaluate_rows(RightHandSide<D>& rhs, Particles<D>& owned,
   }
   copy_back(owned);
   const NeighbourList& list = rhs.neighbours();
-  work_.resize(static_cast<std::size_t>(owned.size()), 1.0);
+  // Work since the last migration: with individual steps a particle adds
+  // its pairs each time it is active, so the work weighs activity too.
+  work_.resize(static_cast<std::size_t>(owned.size()), 0.0);
   for (std::size_t k = 0; k < active.size(); ++k)
-    work_[active[k]] = 1.0 + static_cast<double>(list.offset[k + 1] - list.offset[k]);
+    work_[active[k]] += 1.0 + static_cast<double>(list.offset[k + 1] - list.offset[k]);
 }
 
 template <int D>

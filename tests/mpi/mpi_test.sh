@@ -14,6 +14,8 @@
 #                             non-zero exit, no hang
 #   same_sedov3d_individual,  the same with individual time steps (the wake-up
 #   same_sod3d_individual     limiter across ranks)
+#   rebalance                 the box cut again at every step (parallel.rebalance
+#                             = 1): particles move ranks, the answers do not
 #   arkode                    refused on several ranks, with what would work
 #   scaling_tool              tools/mpi_scaling runs and prints its tables and model
 set -euo pipefail
@@ -54,6 +56,21 @@ case "$CASE" in
   same_sod3d_individual)
     same_answers sod --set problem.dimension=3 --set problem.resolution=64 --set time.end=0.05 \
       --set integrator.leapfrog.time_steps='"individual"'
+    ;;
+  rebalance)
+    S=(sod --set problem.dimension=3 --set problem.resolution=64 --set time.end=0.05)
+    "$SPH" run "${S[@]}" --out one --quiet > /dev/null
+    for steps in global individual; do
+      mpi 3 run "${S[@]}" --set parallel.rebalance=1.0 \
+        --set integrator.leapfrog.time_steps="\"$steps\"" --out "three_$steps" --quiet > /dev/null
+      grep -Eq '"repartitions": [1-9]' "three_$steps/summary.json" || fail "no repartition ($steps)"
+    done
+    "$SPH" diff one/snapshot_0001.h5 three_global/snapshot_0001.h5 ||
+      fail "repartitioned global steps differ from one process"
+    "$SPH" run "${S[@]}" --set integrator.leapfrog.time_steps='"individual"' --out one_ind \
+      --quiet > /dev/null
+    "$SPH" diff one_ind/snapshot_0001.h5 three_individual/snapshot_0001.h5 ||
+      fail "repartitioned individual steps differ from one process"
     ;;
   restart)
     for steps in global individual; do

@@ -34,7 +34,8 @@ class Decomposition final : public Distribution<D> {
   // `support` and `eta` are the kernel's (for the halo width and for h
   // guesses the density pass would otherwise make from the local count).
   // `rebalance`: repartition when the busiest rank has this many times the
-  // mean work.
+  // mean work (each particle's 1 + neighbours, summed over its evaluations
+  // since the last migration: with individual steps, activity counts).
   Decomposition(const Communicator& comm, const Domain<D>& domain, double support, double eta,
                 double rebalance = 1.2);
 
@@ -106,8 +107,9 @@ class Decomposition final : public Distribution<D> {
   std::vector<std::vector<std::int32_t>> sent_;       // per rank: owned indices sent as halo
   std::vector<std::vector<std::int32_t>> halo_rows_;  // per rank: local rows received from it
   std::vector<std::int64_t> local_ids_;  // the last local copy's IDs (kept lists valid?)
-  std::vector<double> work_;             // per owned particle: 1 + neighbours, last evaluation
-  double width_factor_ = 1.25;           // W = factor x H max h
+  std::vector<double>
+      work_;  // per owned particle: 1 + neighbours, summed over evaluations since migrate
+  double width_factor_ = 1.25;  // W = factor x H max h
   Traffic traffic_;
 };
 
