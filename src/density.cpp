@@ -619,87 +619,6 @@ DensityStatistics compute_density(Particles<D>& p, const Domain<D>& domain, cons
   return stats;
 }
 
-template <int D>
-void symmetric_rows_with_halo(const Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
-                              const CellList<D>& cells, const NeighbourList& gathered,
-                              const ActiveSet& active, NeighbourList& list,
-                              const std::vector<std::pair<std::int32_t, std::int32_t>>* given) {
-  const Eigen::Index n = p.size(), rows = active.size();
-  const double support = kernel.support();
-  const MinimumImage<D> image(domain);
-  std::vector<std::int32_t> row_of(static_cast<std::size_t>(n), -1);
-  for (Eigen::Index k = 0; k < rows; ++k) row_of[active.index(k)] = static_cast<std::int32_t>(k);
-  // Only an other j with a larger h than some row's particle can reach one
-  // that does not reach it (r >= H h_i needs h_j > h_i): the rest have
-  // nothing to add and are not searched.
-  double h_rows = std::numeric_limits<double>::infinity();
-  for (Eigen::Index k = 0; k < rows; ++k)
-    h_rows = std::min(h_rows, p.smoothing_length[active.index(k)]);
-  std::vector<std::int32_t> others;
-  for (Eigen::Index j = 0; j < n; ++j)
-    if (!given && row_of[j] < 0 && p.smoothing_length[j] > h_rows)
-      others.push_back(static_cast<std::int32_t>(j));
-  // (row, j) entries a row lacks: j has the larger h, r_ij >= H h_i. Found
-  // per thread, then sorted, so the result does not depend on threads.
-  std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> found(omp_get_max_threads());
-#pragma omp parallel
-  {
-    auto& own = found[omp_get_thread_num()];
-    own.clear();
-    // From the gather rows of the particles that have one, as
-    // symmetric_from_gathered does.
-#pragma omp for schedule(static)
-    for (Eigen::Index kj = 0; kj < rows; ++kj)
-      for (std::int64_t s = gathered.offset[kj]; s < gathered.offset[kj + 1]; ++s) {
-        const std::int32_t i = gathered.index[s];
-        if (row_of[i] >= 0 && !(gathered.distance[s] < gathered.radius[row_of[i]]))
-          own.emplace_back(row_of[i], static_cast<std::int32_t>(active.index(kj)));
-      }
-    // From the others: the gather row each would have (r < H h_j, the same
-    // search and distances), a little wider so that rounding cannot drop one.
-    Candidates candidates;
-#pragma omp for schedule(dynamic, 64)
-    for (std::size_t m = 0; m < others.size(); ++m) {
-      const std::int32_t j = others[m];
-      const double reach = support * p.smoothing_length[j];
-      gather(cells, p, image, j, std::min(cells.radius_limit(), reach * (1.0 + 1e-9)), candidates);
-      for (int c = 0; c < candidates.count; ++c) {
-        const std::int32_t i = candidates.j[c];
-        if (row_of[i] < 0 || !(candidates.r[c] < reach)) continue;
-        if (!(candidates.r[c] < gathered.radius[row_of[i]])) own.emplace_back(row_of[i], j);
-      }
-    }
-  }
-  std::vector<std::pair<std::int32_t, std::int32_t>> added;
-  for (const auto& f : found) added.insert(added.end(), f.begin(), f.end());
-  if (given)
-    for (const auto& [i, j] : *given)
-      if (row_of[i] >= 0) added.emplace_back(row_of[i], j);
-  std::sort(added.begin(), added.end());
-  list.offset.assign(rows + 1, 0);
-  list.index.clear();
-  list.index.reserve(gathered.index.size() + added.size());
-  list.distance.clear();
-  list.radius.clear();
-  std::size_t a = 0;
-  for (Eigen::Index k = 0; k < rows; ++k) {
-    // The union of the row's own gather entries and the added ones, in order.
-    std::int64_t s = gathered.offset[k];
-    const std::int64_t end = gathered.offset[k + 1];
-    while (s < end || (a < added.size() && added[a].first == k)) {
-      const bool from_added = a < added.size() && added[a].first == k &&
-                              (s == end || added[a].second < gathered.index[s]);
-      if (from_added) {
-        list.index.push_back(added[a++].second);
-      } else {
-        if (a < added.size() && added[a].first == k && added[a].second == gathered.index[s]) ++a;
-        list.index.push_back(gathered.index[s++]);
-      }
-    }
-    list.offset[k + 1] = static_cast<std::int64_t>(list.index.size());
-  }
-}
-
 template DensityStatistics compute_density<1>(Particles<1>&, const Domain<1>&, const Kernel&,
                                               const DensitySettings&, CellList<1>&, NeighbourList*,
                                               const ActiveSet*, GatherCache<1>*);
@@ -709,15 +628,5 @@ template DensityStatistics compute_density<2>(Particles<2>&, const Domain<2>&, c
 template DensityStatistics compute_density<3>(Particles<3>&, const Domain<3>&, const Kernel&,
                                               const DensitySettings&, CellList<3>&, NeighbourList*,
                                               const ActiveSet*, GatherCache<3>*);
-
-#define SPH_INSTANTIATE(D)                                                      \
-  template void symmetric_rows_with_halo<D>(                                    \
-      const Particles<D>&, const Domain<D>&, const Kernel&, const CellList<D>&, \
-      const NeighbourList&, const ActiveSet&, NeighbourList&,                   \
-      const std::vector<std::pair<std::int32_t, std::int32_t>>*);
-SPH_INSTANTIATE(1)
-SPH_INSTANTIATE(2)
-SPH_INSTANTIATE(3)
-#undef SPH_INSTANTIATE
 
 }  // namespace sph

@@ -179,10 +179,15 @@ void transpose(const NeighbourList& g, std::vector<std::int64_t>& offset,
 }
 
 // The entries (i in row j) that row i lacks, r_ij >= radius[i], as rows of
-// their own: found in parallel, then sorted by (i, j), so the result does
-// not depend on the thread count.
+// their own, with `extra` (row, j) entries added: found in parallel, then
+// sorted by (row, j), so the result does not depend on the thread count.
+// Rows are particles unless `row_particle` says which particle each row
+// is; then `row_of` gives a particle's row, or -1 for one without a row.
 void beyond_own_radius(const NeighbourList& g, std::vector<std::int64_t>& offset,
-                       std::vector<std::int32_t>& index) {
+                       std::vector<std::int32_t>& index,
+                       const std::vector<std::int32_t>* row_particle = nullptr,
+                       const std::vector<std::int32_t>* row_of = nullptr,
+                       const std::vector<std::pair<std::int32_t, std::int32_t>>* extra = nullptr) {
   const auto n = static_cast<Eigen::Index>(g.offset.size()) - 1;
   std::vector<std::vector<std::pair<std::int32_t, std::int32_t>>> found(omp_get_max_threads());
 #pragma omp parallel
@@ -190,14 +195,17 @@ void beyond_own_radius(const NeighbourList& g, std::vector<std::int64_t>& offset
     auto& own = found[omp_get_thread_num()];
     own.clear();
 #pragma omp for schedule(static)
-    for (Eigen::Index j = 0; j < n; ++j)
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const auto particle_j = static_cast<std::int32_t>(row_particle ? (*row_particle)[j] : j);
       for (std::int64_t s = g.offset[j]; s < g.offset[j + 1]; ++s) {
-        const std::int32_t i = g.index[s];
-        if (!(g.distance[s] < g.radius[i])) own.emplace_back(i, static_cast<std::int32_t>(j));
+        const std::int32_t i = row_of ? (*row_of)[g.index[s]] : g.index[s];
+        if (i >= 0 && !(g.distance[s] < g.radius[i])) own.emplace_back(i, particle_j);
       }
+    }
   }
   std::vector<std::pair<std::int32_t, std::int32_t>> all;
   for (const auto& f : found) all.insert(all.end(), f.begin(), f.end());
+  if (extra) all.insert(all.end(), extra->begin(), extra->end());
   std::sort(all.begin(), all.end());
   offset.assign(n + 1, 0);
   for (const auto& [i, j] : all) ++offset[i + 1];
@@ -219,6 +227,21 @@ void symmetric_from_gathered(const NeighbourList& g, NeighbourList& list) {
     transpose(g, added_offset, added);
   }
   fill_unions(g, added_offset, added, list);
+}
+
+void symmetric_rows_with_halo(const NeighbourList& gathered, const std::vector<std::int32_t>& rows,
+                              Eigen::Index n,
+                              const std::vector<std::pair<std::int32_t, std::int32_t>>& halo,
+                              NeighbourList& list) {
+  std::vector<std::int32_t> row_of(static_cast<std::size_t>(n), -1);
+  for (std::size_t k = 0; k < rows.size(); ++k) row_of[rows[k]] = static_cast<std::int32_t>(k);
+  std::vector<std::pair<std::int32_t, std::int32_t>> extra;  // (row, j)
+  for (const auto& [i, j] : halo)
+    if (row_of[i] >= 0) extra.emplace_back(row_of[i], j);
+  std::vector<std::int64_t> added_offset;
+  std::vector<std::int32_t> added;
+  beyond_own_radius(gathered, added_offset, added, &rows, &row_of, &extra);
+  fill_unions(gathered, added_offset, added, list);
 }
 
 template <int D>

@@ -60,8 +60,7 @@ void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::i
   // evaluation but carry a predicted u, so their pressure follows it.
   eos_.apply(p);
   if (hooks && hooks->global_step)
-    symmetric_rows_with_halo(p, domain_, kernel_, cells_, gathered_, active, neighbours_,
-                             hooks->halo_entries);
+    symmetric_rows_with_halo(gathered_, list, p.size(), *hooks->halo_entries, neighbours_);
   else
     active_symmetric_neighbours(p.position, p.smoothing_length, kernel_.support(), domain_, list,
                                 &gathered_, neighbours_);

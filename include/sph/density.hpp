@@ -91,20 +91,4 @@ DensityStatistics compute_density(Particles<D>& particles, const Domain<D>& doma
                                   const ActiveSet* active = nullptr,
                                   GatherCache<D>* cache = nullptr);
 
-// The force pass's rows (r < H max(h_i, h_j), increasing j) of the active
-// particles after compute_density(..., &active) gave their gather rows
-// (`gathered`, with distances), when the other particles have no rows: a
-// distributed run's halo, whose h the owners have just sent. Entry for entry
-// the rows symmetric_from_gathered would give if every particle had been
-// solved: each row's own entries, those of the active j whose rows hold i
-// with r >= H h_i, and those of the others j found by the search their
-// gather rows would have made (the same distances). With `given`, the
-// others' entries are those pairs (i, j) instead (their owners took them
-// from j's gather row: r_ij >= H h_i), and nothing is searched.
-template <int D>
-void symmetric_rows_with_halo(
-    const Particles<D>& particles, const Domain<D>& domain, const Kernel& kernel,
-    const CellList<D>& cells, const NeighbourList& gathered, const ActiveSet& active,
-    NeighbourList& list, const std::vector<std::pair<std::int32_t, std::int32_t>>* given = nullptr);
-
 }  // namespace sph

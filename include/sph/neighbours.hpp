@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <stdexcept>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "sph/domain.hpp"
@@ -212,6 +213,17 @@ class CellList {
 // beyond a row's own radius are moved: i is in j's row with r_ij >=
 // radius[i] (j has the larger h), rare where h varies smoothly.
 void symmetric_from_gathered(const NeighbourList& gathered, NeighbourList& list);
+
+// The same for the particles `rows` (increasing) of n, whose gather rows
+// (with distances) `gathered` holds, when the other particles have none (a
+// distributed run's halo): entry for entry the rows symmetric_from_gathered
+// would give had every particle been solved. The others' entries are
+// given: `halo` holds the (i, j) with j without a row and r_ij >= H h_i,
+// taken from j's gather row by its owner.
+void symmetric_rows_with_halo(const NeighbourList& gathered, const std::vector<std::int32_t>& rows,
+                              Eigen::Index n,
+                              const std::vector<std::pair<std::int32_t, std::int32_t>>& halo,
+                              NeighbourList& list);
 
 // The symmetric list of the active particles only: row k holds the j
 // (any particle, j != i) with |r_ij| < support max(h_i, h_j) for particle

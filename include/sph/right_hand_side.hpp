@@ -50,8 +50,8 @@ struct PassHooks {
   // built as evaluate() builds them (symmetric_rows_with_halo), not as a
   // sub-step's.
   bool global_step = false;
-  // The other particles' entries of the pair rows, (i, j) with r_ij >= H h_i
-  // from j's gather row on its owner (filled by after_density); null: search.
+  // With global_step: the other particles' entries of the pair rows, (i, j)
+  // with r_ij >= H h_i from j's gather row on its owner (after_density fills it).
   const std::vector<std::pair<std::int32_t, std::int32_t>>* halo_entries = nullptr;
 };
 

@@ -536,7 +536,7 @@ void Decomposition<D>::evaluate_rows(RightHandSide<D>& rhs, Particles<D>& owned,
     for (const std::int32_t k : active) rows.push_back(owned_rows_[k]);
     PassHooks<D> hooks;
     hooks.global_step = global_step;
-    hooks.halo_entries = global_step ? &halo_entries_ : nullptr;
+    hooks.halo_entries = &halo_entries_;
     hooks.after_density = [&](Particles<D>& local, const DensityStatistics& stats,
                               const NeighbourList& gathered) {
       comm_.agree("");
