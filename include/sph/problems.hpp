@@ -7,6 +7,7 @@
 // All generators are listed by name in the registry, src/registry.cpp.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
@@ -14,6 +15,7 @@
 
 #include "sph/config.hpp"
 #include "sph/domain.hpp"
+#include "sph/kernel.hpp"
 #include "sph/particles.hpp"
 
 namespace sph {
@@ -119,22 +121,51 @@ VecArray<D> regular_lattice(const Vec<D>& lower, const Vec<D>& upper,
 // 1D wave on a multi-D lattice) keeps its SPH density estimate far better as
 // bcc or close_packed than as cubic: at a stretch of 2.5 the cubic spline at
 // eta 1.2 over-estimates density by 11% on a cubic lattice and by 0.1% on bcc.
-enum class Lattice { cubic, bcc, close_packed };
+// glass: every cell is a copy of one periodic relaxed glass (relaxed_glass,
+// below) of glass_tile(D) particles per axis: no preferred direction, at the
+// price of a density scatter (0.1% for the cubic spline in 3D).
+enum class Lattice { cubic, bcc, close_packed, glass };
 const std::vector<std::string>& lattice_names();  // in the order of the enum
 Lattice lattice_from_name(const std::string& name);
+int glass_tile(int dimension);  // particles per axis of a glass cell (1 in 1D)
 int lattice_layers_per_cell(Lattice lattice, int dimension);
 int lattice_points_per_cell(Lattice lattice, int dimension);
 // Cell edge along each axis in units of the edge along x (isotropic cells).
 template <int D>
 Vec<D> lattice_cell_aspect(Lattice lattice);
+// `glass`: the glass in [0, 1)^D that fills each cell (Lattice::glass in 2D
+// and 3D needs it; the other kinds ignore it).
 template <int D>
 VecArray<D> crystal_lattice(Lattice lattice, const Vec<D>& lower, const Vec<D>& upper,
-                            const Eigen::Matrix<int, D, 1>& cells);
+                            const Eigen::Matrix<int, D, 1>& cells,
+                            const VecArray<D>* glass = nullptr);
 
 // Moves every particle by a uniform random offset of up to `fraction` of
 // `spacing` per axis (fixed seed), then wraps into the domain.
 template <int D>
 void jitter_positions(Particles<D>& particles, const Domain<D>& domain, double fraction,
                       double spacing, long seed);
+
+// A relaxed glass in the periodic unit box [0, 1)^D (src/problems/glass.cpp):
+// per_axis^D equal-mass particles relaxed by this code's own pressure forces
+// (with Wendland C4, free of pairing), from a lattice shaken by half a
+// spacing with the given seed.
+struct GlassSettings {
+  int max_steps = 400;           // relaxation steps at most
+  double tolerance = 1e-4;       // stop when the rms of rho/mean(rho) - 1 is at most this,
+  int stall_steps = 20;          // or when the best rms has not fallen by
+  double stall_fraction = 0.01;  // this fraction over this many steps
+  double courant = 0.3;          // step: courant * min h / c
+  double damping = 0.1;          // fraction of the velocity removed each step
+};
+template <int D>
+struct Glass {
+  VecArray<D> positions;       // in [0, 1)^D
+  double initial_scatter = 0;  // rms of rho/mean(rho) - 1 at the shaken start
+  double scatter = 0;          // the same for `positions`, the most uniform state reached
+  int steps = 0;               // relaxation steps taken
+};
+template <int D>
+Glass<D> relaxed_glass(int per_axis, std::uint64_t seed, const GlassSettings& settings = {});
 
 }  // namespace sph

@@ -27,7 +27,7 @@ VecArray<D> regular_lattice(const Vec<D>& lower, const Vec<D>& upper,
 }
 
 const std::vector<std::string>& lattice_names() {
-  static const std::vector<std::string> names{"cubic", "bcc", "close_packed"};
+  static const std::vector<std::string> names{"cubic", "bcc", "close_packed", "glass"};
   return names;
 }
 
@@ -35,11 +35,21 @@ Lattice lattice_from_name(const std::string& name) {
   return choice_from_name<Lattice>(lattice_names(), name, "lattice");
 }
 
+// Big enough that the tiles' period (8 spacings in 3D, well over a kernel
+// diameter) leaves no mark on a density sum, small enough to relax in well
+// under a second and to fit twice across a shock tube's thin state.
+int glass_tile(int dimension) {
+  return dimension == 1 ? 1 : dimension == 2 ? 16 : 8;
+}
+
 int lattice_layers_per_cell(Lattice lattice, int dimension) {
+  if (lattice == Lattice::glass) return glass_tile(dimension);
   return dimension == 1 || lattice == Lattice::cubic ? 1 : 2;
 }
 
 int lattice_points_per_cell(Lattice lattice, int dimension) {
+  if (lattice == Lattice::glass)
+    return static_cast<int>(std::pow(glass_tile(dimension), dimension));
   if (dimension == 1 || lattice == Lattice::cubic) return 1;
   return lattice == Lattice::close_packed && dimension == 3 ? 4 : 2;
 }
@@ -70,10 +80,16 @@ std::vector<Vec<D>> lattice_basis(Lattice lattice) {
 
 template <int D>
 VecArray<D> crystal_lattice(Lattice lattice, const Vec<D>& lower, const Vec<D>& upper,
-                            const Eigen::Matrix<int, D, 1>& cells) {
+                            const Eigen::Matrix<int, D, 1>& cells, const VecArray<D>* glass) {
   const VecArray<D> corners = regular_lattice<D>(lower, upper, cells);
   const Vec<D> cell = (upper - lower).cwiseQuotient(cells.template cast<double>());
-  const std::vector<Vec<D>> basis = lattice_basis<D>(lattice);
+  std::vector<Vec<D>> basis;
+  if (lattice == Lattice::glass && D > 1) {
+    if (!glass) throw std::logic_error("crystal_lattice: a glass lattice needs its glass");
+    for (Eigen::Index k = 0; k < glass->cols(); ++k) basis.push_back(glass->col(k));
+  } else {
+    basis = lattice_basis<D>(lattice);
+  }
   VecArray<D> x(D, corners.cols() * static_cast<Eigen::Index>(basis.size()));
   Eigen::Index n = 0;
   for (Eigen::Index c = 0; c < corners.cols(); ++c)
@@ -102,7 +118,7 @@ void jitter_positions(Particles<D>& p, const Domain<D>& domain, double fraction,
   template void jitter_positions<D>(Particles<D>&, const Domain<D>&, double, double, long); \
   template Vec<D> lattice_cell_aspect<D>(Lattice);                                          \
   template VecArray<D> crystal_lattice<D>(Lattice, const Vec<D>&, const Vec<D>&,            \
-                                          const Eigen::Matrix<int, D, 1>&);
+                                          const Eigen::Matrix<int, D, 1>&, const VecArray<D>*);
 SPH_INSTANTIATE(1)
 SPH_INSTANTIATE(2)
 SPH_INSTANTIATE(3)

@@ -45,6 +45,12 @@ struct Sedov {
         positive_key(
             "problem.blast_smoothing", 1.0,
             "h of the energy-deposit kernel, in lattice smoothing lengths eta / resolution"),
+        string_key("problem.lattice", "cubic",
+                   "the particles' lattice: cubic, bcc, close_packed, or glass (a relaxed "
+                   "glass of 16 x 16 or 8 x 8 x 8 particles, tiled); resolution counts its "
+                   "layers per unit length, a multiple of 2 (bcc, close_packed), 16 (2D "
+                   "glass) or 8 (3D glass)",
+                   lattice_names()),
     };
   }
 
@@ -59,7 +65,10 @@ struct Sedov {
   };
 
   static double particle_estimate(const Scene& s) {
-    return lattice_points(s.resolution, s.dimension);
+    const Lattice lattice = lattice_from_name(s.config.string("problem.lattice"));
+    const int per_cell = lattice_layers_per_cell(lattice, s.dimension);
+    return lattice_points(s.resolution / per_cell, s.dimension) *
+           lattice_points_per_cell(lattice, s.dimension);
   }
 
   static analytic::SedovTaylor exact(const Scene& s, int dimension) {
@@ -81,8 +90,18 @@ struct Sedov {
     const long per_axis = std::lround(s.resolution);
     if (std::abs(per_axis - s.resolution) > 1e-9 || per_axis < 8)
       throw ConfigError(s.source +
-                        ": problem.resolution must be a whole number >= 8 (particles "
+                        ": problem.resolution must be a whole number >= 8 (lattice layers "
                         "per axis of the unit box)");
+    const std::string lattice_name = s.config.string("problem.lattice");
+    const Lattice lattice = lattice_from_name(lattice_name);
+    const int per_cell = lattice_layers_per_cell(lattice, D);
+    if (per_axis % per_cell != 0)
+      throw ConfigError(s.source + ": problem.resolution = " + std::to_string(per_axis) +
+                        " must be a multiple of " + std::to_string(per_cell) +
+                        " for problem.lattice = \"" + lattice_name +
+                        "\" (whole cells across "
+                        "the box); try " +
+                        std::to_string((per_axis / per_cell + 1) * per_cell));
     const Parameters q(s);
     const double rho0 = q.density;
     const double energy = q.energy;
@@ -91,13 +110,20 @@ struct Sedov {
     InitialState<D> out;
     out.domain.lower.setZero();
     out.domain.upper.setOnes();
-    Eigen::Matrix<int, D, 1> counts;
-    counts.setConstant(static_cast<int>(per_axis));
+    Eigen::Matrix<int, D, 1> cells;
+    cells.setConstant(static_cast<int>(per_axis / per_cell));
+    VecArray<D> glass;
+    if (lattice == Lattice::glass && D > 1)
+      glass = relaxed_glass<D>(glass_tile(D), static_cast<std::uint64_t>(s.seed)).positions;
     Particles<D>& p = out.particles;
-    const VecArray<D> lattice = regular_lattice<D>(out.domain.lower, out.domain.upper, counts);
-    p.resize(lattice.cols());
-    p.position = lattice;
-    const double spacing = 1.0 / s.resolution;
+    const VecArray<D> points =
+        crystal_lattice<D>(lattice, out.domain.lower, out.domain.upper, cells, &glass);
+    p.resize(points.cols());
+    p.position = points;
+    // The mean spacing, (volume per particle)^(1/D): 1 / resolution on the
+    // cubic lattice (exactly) and on a glass.
+    const double spacing =
+        (per_cell / s.resolution) / std::pow(lattice_points_per_cell(lattice, D), 1.0 / D);
     p.mass.setConstant(rho0 / static_cast<double>(p.size()));
     for (Eigen::Index i = 0; i < p.size(); ++i) p.id[i] = i;
     p.smoothing_length.setConstant(s.eta * spacing);

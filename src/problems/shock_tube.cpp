@@ -252,7 +252,8 @@ struct ShockTube {
                     0, 1000),
         string_key("problem.lattice", "bcc",
                    "2D/3D: lattice of both states (bcc keeps its density estimate when a 1D "
-                   "wave stretches it; cubic does not)",
+                   "wave stretches it; cubic does not; glass tiles a relaxed glass of "
+                   "16 x 16 (2D) or 8 x 8 x 8 (3D) particles, so layers come in 16s or 8s)",
                    lattice_names()),
     };
   }
@@ -292,6 +293,10 @@ struct ShockTube {
     const double x0 = t.interface;
     std::vector<VecArray<D>> blocks;
     std::vector<const analytic::GasState*> states;
+    // Both states tile the same glass, each at its own spacing.
+    VecArray<D> glass;
+    if (t.lattice == Lattice::glass && D > 1)
+      glass = relaxed_glass<D>(glass_tile(D), static_cast<std::uint64_t>(s.seed)).positions;
     for (int side = 0; side < 2; ++side) {
       Vec<D> lower = out.domain.lower, upper = out.domain.upper;
       lower[0] = side == 0 ? -x0 : x0;
@@ -299,7 +304,7 @@ struct ShockTube {
       Eigen::Matrix<int, D, 1> counts;
       counts.setConstant(side == 0 ? t.cells_across_left : t.cells_across_right);
       counts[0] = static_cast<int>(side == 0 ? t.cells_along_left : t.cells_along_right);
-      blocks.push_back(crystal_lattice<D>(t.lattice, lower, upper, counts));
+      blocks.push_back(crystal_lattice<D>(t.lattice, lower, upper, counts, &glass));
       states.push_back(side == 0 ? &t.left : &t.right);
     }
     const Eigen::Index n = blocks[0].cols() + blocks[1].cols();

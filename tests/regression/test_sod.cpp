@@ -64,17 +64,21 @@ TEST(SodRegression, OneDimensionalErrorIsBoundedAndConverges) {
 // shock within 3% at both resolutions, and the largest of those errors must
 // shrink when the resolution doubles, as must the contact's jump and L1 (by
 // a quarter, as in 1D).
-void check_multi_d_tube(int dimension, int coarse_resolution) {
+void check_multi_d_tube(int dimension, int coarse_resolution, const std::string& lattice = "bcc") {
   const std::string d = "problem.dimension=" + std::to_string(dimension);
   double previous_worst = 1.0, previous_l1 = 1.0, previous_jump = 1.0;
   for (int resolution : {coarse_resolution, 2 * coarse_resolution}) {
-    const std::string tag = std::to_string(dimension) + "d_" + std::to_string(resolution);
-    const RunResult r = run_sod({d, "problem.resolution=" + std::to_string(resolution)}, tag);
+    const std::string tag =
+        std::to_string(dimension) + "d_" + std::to_string(resolution) + "_" + lattice;
+    const RunResult r = run_sod({d, "problem.resolution=" + std::to_string(resolution),
+                                 "problem.lattice=\"" + lattice + "\""},
+                                tag);
     const double jump = metric(r, "contact_pressure_jump");
     const double l1 = metric(r, "L1_density");
     double worst = 0.0;
-    std::cout << "[sod " << dimension << "D res " << resolution << ", " << r.particles
-              << " particles] L1 density " << l1 << ", contact pressure jump " << jump;
+    std::cout << "[sod " << dimension << "D " << lattice << " res " << resolution << ", "
+              << r.particles << " particles] L1 density " << l1 << ", contact pressure jump "
+              << jump;
     for (const char* name :
          {"star_left_pressure_error", "star_left_density_error", "star_right_pressure_error",
           "star_right_density_error", "right_pressure_error", "right_density_error"}) {
@@ -104,6 +108,13 @@ TEST(SodRegression, TwoDimensionalTubeHasTheExactStarStates) {
 // (+0.50%, -0.25%) and hid that it grows beyond.
 TEST(SodRegression, ThreeDimensionalTubeHasTheExactStarStates) {
   check_multi_d_tube(3, 192);
+}
+
+// Both states on a relaxed glass (problem.lattice = "glass"): no lattice to
+// be stretched, and the same bounds hold. Measured in 2D at 384 and 768:
+// contact jump 0.18% then 0.003%, worst state error 0.29% then 0.05%.
+TEST(SodRegression, TwoDimensionalTubeOnAGlassHasTheExactStarStates) {
+  check_multi_d_tube(2, 384, "glass");
 }
 
 TEST(SodRegression, ArkodeMatchesLeapfrogAndItsEnergyErrorFallsWithRtol) {

@@ -284,6 +284,36 @@ TEST(SceneDefaults, TheAutomaticTubeWidthHoldsTwiceTheThinSupport) {
   EXPECT_TRUE(contains(narrow, "use problem.transverse_layers >= ")) << narrow;
 }
 
+// problem.lattice = "glass": the tube's layers and the Sedov box come in
+// whole glass tiles (16 per axis in 2D, 8 in 3D); a resolution that does not
+// fill whole tiles is refused with one that would. A glass Sedov box of
+// resolution 16 holds 16^3 particles with the mean spacing 1/16.
+TEST(SceneDefaults, GlassLatticesFillWholeTiles) {
+  const auto sedov = [](const std::vector<std::string>& overrides) {
+    return sph::load_scene(sph::problems_directory() / "sedov.toml", overrides);
+  };
+  const Scene box = sedov({"problem.resolution=16", "problem.lattice=\"glass\""});
+  const auto state = sph::generate_initial_state<3>(box);
+  EXPECT_EQ(state.particles.size(), 16 * 16 * 16);
+  EXPECT_NEAR(state.particles.smoothing_length[0], box.eta / 16.0, 1e-12);
+  const std::string refused = config_error_of([&] {
+    sph::validate_initial_state(sedov({"problem.resolution=20", "problem.lattice=\"glass\""}));
+  });
+  EXPECT_TRUE(contains(refused, "problem.resolution = 20 must be a multiple of 8")) << refused;
+  EXPECT_TRUE(contains(refused, "try 24")) << refused;
+  const std::string layers = config_error_of([&] {
+    sph::validate_initial_state(load(kTube, {"problem.dimension=3", "problem.lattice=\"glass\"",
+                                             "problem.transverse_layers=12"}));
+  });
+  EXPECT_TRUE(contains(layers, "must be a multiple of 8")) << layers;
+  const Scene tube =
+      load(kTube, {"problem.dimension=2", "problem.resolution=192", "problem.lattice=\"glass\""});
+  const auto tube_state = sph::generate_initial_state<2>(tube);
+  // The width holds whole tiles of the thin state, twice its support.
+  EXPECT_GE(tube_state.domain.size()[1],
+            2.0 * 1.1 * tube.kernel.support() * tube_state.particles.smoothing_length.maxCoeff());
+}
+
 TEST(SceneOverrides, LaterOverrideWins) {
   EXPECT_DOUBLE_EQ(load(kTube, {"time.end=0.1", "time.end=0.3"}).t_end, 0.3);
 }
