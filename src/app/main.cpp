@@ -14,9 +14,11 @@
 #include <sstream>
 
 #include "sph/config.hpp"
+#include "sph/density.hpp"
 #include "sph/interpolate.hpp"
 #include "sph/json.hpp"
 #include "sph/kernel.hpp"
+#include "sph/neighbours.hpp"
 #include "sph/parallel/communicator.hpp"
 #include "sph/problems.hpp"
 #include "sph/provenance.hpp"
@@ -248,6 +250,71 @@ int command_diff(const std::string& a, const std::string& b) {
   return diff_snapshots<3>(a, b);
 }
 
+// A relaxed glass of per_axis^D particles in the periodic unit box, written
+// as a snapshot (an initial-conditions file for problem.generator = "file"):
+// unit total mass, at rest, u = 1, with the density and h of `kernel_name`
+// at `eta` (0: its default), so a run with that kernel starts converged.
+template <int D>
+int write_glass(int per_axis, long seed, int max_steps, const std::string& kernel_name, double eta,
+                const fs::path& out) {
+  const sph::Kernel kernel = sph::Kernel::from_name(kernel_name, D);
+  if (eta <= 0.0) eta = sph::Kernel::default_eta(kernel_name, D);
+  sph::GlassSettings settings;
+  settings.max_steps = max_steps;
+  const sph::Glass<D> glass =
+      sph::relaxed_glass<D>(per_axis, static_cast<std::uint64_t>(seed), settings);
+  sph::Domain<D> domain;
+  domain.lower.setZero();
+  domain.upper.setOnes();
+  sph::Particles<D> p;
+  p.resize(glass.positions.cols());
+  p.position = glass.positions;
+  const double n = static_cast<double>(p.size());
+  p.mass.setConstant(1.0 / n);
+  p.internal_energy.setOnes();
+  p.smoothing_length.setConstant(eta * std::pow(1.0 / n, 1.0 / D));
+  for (Eigen::Index i = 0; i < p.size(); ++i) p.id[i] = i;
+  sph::DensitySettings density;
+  density.eta = eta;
+  sph::CellList<D> cells;
+  sph::compute_density(p, domain, kernel, density, cells);
+  sph::SnapshotInfo info;
+  info.scene_name = "glass";
+  info.kernel_name = kernel.name();
+  info.kernel_support = kernel.support();
+  info.kernel_standard_deviation = kernel.standard_deviation();
+  info.eta = eta;
+  info.run_summary = {{"glass_relaxation_steps", glass.steps},
+                      {"glass_initial_density_scatter", glass.initial_scatter},
+                      {"glass_relaxed_density_scatter", glass.scatter}};
+  sph::write_snapshot<D>(out, p, domain, info);
+  const double mean = p.density.mean();
+  const double scatter = std::sqrt((p.density.array() / mean - 1.0).square().mean());
+  std::cout << "Glass: " << p.size() << " particles in the periodic unit box, " << glass.steps
+            << " relaxation steps; density scatter (rms of rho/mean - 1) " << glass.scatter
+            << " (Wendland C4, relaxed; the start " << glass.initial_scatter << "), " << scatter
+            << " with " << kernel.name() << " at eta " << eta << "\nWrote " << out.string() << "\n";
+  return 0;
+}
+
+int command_glass(int dimension, int per_axis, long seed, int max_steps,
+                  const std::string& kernel_name, double eta, const std::string& out) {
+  if (dimension < 2 || dimension > 3)
+    throw sph::ConfigError("--dimension " + std::to_string(dimension) +
+                           ": a glass is 2D or 3D (in 1D every glass is the uniform lattice)");
+  if (per_axis < 4)
+    throw sph::ConfigError("--per-axis " + std::to_string(per_axis) +
+                           " is too few: give at least 4 particles per axis");
+  try {
+    sph::Kernel::from_name(kernel_name, dimension);
+  } catch (const std::invalid_argument& e) {
+    throw sph::ConfigError(std::string("--kernel: ") + e.what());
+  }
+  if (fs::exists(out)) throw sph::ConfigError(out + " exists; choose another --out");
+  return dimension == 2 ? write_glass<2>(per_axis, seed, max_steps, kernel_name, eta, out)
+                        : write_glass<3>(per_axis, seed, max_steps, kernel_name, eta, out);
+}
+
 int command_map(const std::string& snapshot, const std::string& field, int pixels, double z,
                 const std::string& out) {
   if (!fs::is_regular_file(snapshot))
@@ -344,6 +411,28 @@ int main(int argc, char** argv) {
   diff->add_option("first", diff_a, "snapshot file")->required();
   diff->add_option("second", diff_b, "snapshot file")->required();
 
+  auto* glass = app.add_subcommand(
+      "glass", "relax a glass in the periodic unit box and write it as initial conditions");
+  int glass_dimension = 3, glass_per_axis = 16;
+  long glass_seed = 1;
+  std::string glass_kernel = "cubic_spline", glass_out;
+  double glass_eta = 0.0;
+  glass->add_option("--dimension", glass_dimension, "2 or 3");
+  glass->add_option("--per-axis", glass_per_axis, "particles per axis (N = per-axis^D)");
+  glass->add_option("--seed", glass_seed, "seed of the shaken lattice it starts from");
+  int glass_max_steps = sph::GlassSettings{}.max_steps;
+  glass
+      ->add_option("--max-steps", glass_max_steps,
+                   "relaxation steps at most (it stops earlier when the density scatter "
+                   "stalls; 0: the shaken lattice itself)")
+      ->check(CLI::NonNegativeNumber);
+  glass->add_option("--kernel", glass_kernel,
+                    "kernel whose density and h the file holds (the relaxation itself uses "
+                    "Wendland C4)");
+  glass->add_option("--eta", glass_eta, "eta for that kernel (default: its default)")
+      ->check(CLI::PositiveNumber);
+  glass->add_option("--out", glass_out, "HDF5 file to write")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -359,6 +448,9 @@ int main(int argc, char** argv) {
       return command_run(scene_arg, sets, out, overwrite, dry_run, quiet, restart, log_interval);
     if (*map) return command_map(map_snapshot, map_field, map_pixels, map_z, map_out);
     if (*diff) return command_diff(diff_a, diff_b);
+    if (*glass)
+      return command_glass(glass_dimension, glass_per_axis, glass_seed, glass_max_steps,
+                           glass_kernel, glass_eta, glass_out);
     if (*compare) return command_compare(snapshot, compare_format, profile, samples);
   } catch (const sph::ConfigError& e) {
     if (sph::Communicator::world().root()) std::cerr << "error: " << e.what() << "\n";

@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iostream>
 #include <iterator>
 #include <map>
 #include <regex>
@@ -22,6 +23,7 @@
 #include "sph/json.hpp"
 #include "sph/kernel.hpp"
 #include "sph/registry.hpp"
+#include "sph/snapshot.hpp"
 
 namespace fs = std::filesystem;
 
@@ -325,6 +327,48 @@ TEST_F(Cli, DiffTellsSameRunsFromDifferentOnes) {
   EXPECT_EQ(other.status, 1) << other.out << other.err;
   EXPECT_TRUE(contains(other.out, "differ: step, position, velocity")) << other.out;
   EXPECT_EQ(run("diff " + a + " " + quote(dir() / "missing.h5")).status, 1);
+}
+
+// `sph glass` writes a relaxed glass as initial conditions. A glass is
+// near equilibrium: its density scatter (0.2% in 2D with the cubic spline)
+// is 50-80x below the shaken lattice's it starts from (10-17%), and the
+// velocities pressure noise drives grow as c times that scatter, so a glass
+// at rest must stay at least 10x quieter than the shaken lattice
+// (--max-steps 0) over the same time. Measured: max |v| 0.015 against 0.64.
+TEST_F(Cli, GlassWritesInitialConditionsThatStayNearlyAtRest) {
+  const auto quiet_run = [&](const std::string& file, const std::string& name) {
+    const fs::path scene = dir() / (name + ".toml");
+    write_file(scene, "[problem]\ngenerator = \"file\"\nfile = \"" + file +
+                          "\"\ndimension = 2\n[time]\nend = 0.1\n[output]\nevery = 0.1\n"
+                          "[kernel]\nname = \"cubic_spline\"\n[effects]\nenabled = []\n");
+    const Result r = run("run " + quote(scene) + " --quiet --out " + quote(dir() / name));
+    EXPECT_EQ(r.status, 0) << r.err;
+    const auto end = sph::read_snapshot<2>(dir() / name / "snapshot_0001.h5");
+    return end.particles.velocity.colwise().norm().maxCoeff();
+  };
+  const std::string glass = (dir() / "glass.h5").string();
+  const Result made = run("glass --dimension 2 --per-axis 16 --out " + quote(glass));
+  ASSERT_EQ(made.status, 0) << made.err;
+  EXPECT_TRUE(contains(made.out, "Glass: 256 particles")) << made.out;
+  const std::string shaken = (dir() / "shaken.h5").string();
+  ASSERT_EQ(run("glass --dimension 2 --per-axis 16 --max-steps 0 --out " + quote(shaken)).status,
+            0);
+  const double v_glass = quiet_run(glass, "from_glass");
+  const double v_shaken = quiet_run(shaken, "from_shaken");
+  std::cout << "[glass] max |v| at t = 0.1: glass " << v_glass << ", shaken lattice " << v_shaken
+            << "\n";
+  EXPECT_LT(v_glass, 0.1 * v_shaken);
+  // Bad input: one line, exit 2, and the existing file kept.
+  const Result again = run("glass --dimension 2 --per-axis 16 --out " + quote(glass));
+  EXPECT_EQ(again.status, 2);
+  EXPECT_TRUE(contains(again.err, "exists; choose another --out")) << again.err;
+  EXPECT_TRUE(fs::exists(glass));
+  const Result flat = run("glass --dimension 1 --out " + quote(dir() / "flat.h5"));
+  EXPECT_EQ(flat.status, 2);
+  EXPECT_TRUE(contains(flat.err, "a glass is 2D or 3D")) << flat.err;
+  const Result few = run("glass --per-axis 3 --out " + quote(dir() / "few.h5"));
+  EXPECT_EQ(few.status, 2);
+  EXPECT_TRUE(contains(few.err, "give at least 4 particles per axis")) << few.err;
 }
 
 TEST_F(Cli, SetOverridesAreTypeChecked) {

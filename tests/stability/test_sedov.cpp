@@ -70,8 +70,9 @@ TEST(StabilitySedov, JitteredLatticeGivesTheSameBlast) {
 }
 
 // On a relaxed glass (no lattice directions for the blast to run along) the
-// blast meets the lattice's bounds. Measured: 3D 32^3 relative L1 0.262
-// against the cubic lattice's 0.270, shock radius +4.8% against +5.0%.
+// blast meets the lattice's bounds. Measured: relative L1 0.366 (2D res 64,
+// against the lattice's 0.32; the glass's density noise) and 0.260 (3D 32^3,
+// against 0.270), shock radius +4.7% against +5.0% (3D).
 TEST(StabilitySedov, GlassGivesTheSameBlast) {
   const CaseResult c = run_case(
       "sedov", {"problem.dimension=2", "problem.resolution=64", "problem.lattice=\"glass\""},
