@@ -32,6 +32,7 @@ struct TubeLayout {
   int cells_across_left, cells_across_right;
   long cells_along_left, cells_along_right;  // along the tube, per state
   double width;                              // transverse box size
+  double mass_ratio = 1.0;                   // thin-state particle mass / dense-state one
   analytic::GasState left, right;
 };
 
@@ -74,7 +75,15 @@ TubeLayout layout(const Scene& s) {
   const bool left_denser = t.left.density >= t.right.density;
   const double rho_dense = left_denser ? t.left.density : t.right.density;
   const double rho_thin = left_denser ? t.right.density : t.left.density;
-  const double ratio = rho_dense / rho_thin;
+  // The ratio of the states' particle number densities: the density ratio
+  // with equal masses, less with lighter thin-state particles.
+  t.mass_ratio = c.real("problem.mass_ratio");
+  const double ratio = rho_dense / rho_thin * t.mass_ratio;
+  if (!(ratio >= 1.0))
+    throw ConfigError(s.source + ": problem.mass_ratio = " + std::to_string(t.mass_ratio) +
+                      " would put the thin state's particles closer together than the dense "
+                      "state's; give at least the density ratio " +
+                      std::to_string(rho_thin / rho_dense) + " (1: equal masses)");
   const int per_cell = lattice_layers_per_cell(t.lattice, D);
   const Vec<D> aspect = lattice_cell_aspect<D>(t.lattice);
   // resolution = lattice layers per unit length along the tube (dense state).
@@ -250,6 +259,11 @@ struct ShockTube {
                     "the fewest that hold twice the thin state's kernel support, with 10% to "
                     "spare, and give whole cells at the resolution",
                     0, 1000),
+        real_key("problem.mass_ratio", 1.0,
+                 "mass of a thin-state particle over a dense-state one: 1 gives equal masses; "
+                 "less puts more particles in the thin state (the density ratio: equal "
+                 "spacings)",
+                 0.0, 1.0, true),
         string_key("problem.lattice", "bcc",
                    "2D/3D: lattice of both states (bcc keeps its density estimate when a 1D "
                    "wave stretches it; cubic does not; glass tiles a relaxed glass of "
@@ -311,11 +325,19 @@ struct ShockTube {
     Particles<D>& p = out.particles;
     p.resize(n);
     const double box_volume = out.domain.size().prod();
-    const double mass = (t.left.density * 2 * x0 + t.right.density * 2 * (t.length - x0)) *
-                        box_volume / (2.0 * t.length) / static_cast<double>(n);
+    // Equal masses: the whole tube's mass over its particles. Otherwise each
+    // state's over its own: the mass ratio is then exactly the layout's.
+    const double equal_mass = (t.left.density * 2 * x0 + t.right.density * 2 * (t.length - x0)) *
+                              box_volume / (2.0 * t.length) / static_cast<double>(n);
+    const double cross_section = box_volume / (2.0 * t.length);
+    const double side_mass[2] = {
+        t.left.density * 2 * x0 * cross_section / static_cast<double>(blocks[0].cols()),
+        t.right.density * 2 * (t.length - x0) * cross_section /
+            static_cast<double>(blocks[1].cols())};
     Eigen::Index i = 0;
     for (int side = 0; side < 2; ++side) {
       const analytic::GasState& st = *states[side];
+      const double mass = t.mass_ratio == 1.0 ? equal_mass : side_mass[side];
       for (Eigen::Index k = 0; k < blocks[side].cols(); ++k, ++i) {
         p.position.col(i) = blocks[side].col(k);
         out.domain.wrap(p.position.col(i));

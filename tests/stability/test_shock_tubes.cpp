@@ -107,6 +107,41 @@ TEST_P(ShockTube, LeBlancSurvives) {
   EXPECT_LT(metric(c.run, "L1_density_relative"), 0.01);
 }
 
+// problem.mass_ratio = 0.01: thin-state particles 100 times lighter, so
+// the thin state's spacing is 10 times the dense state's instead of 1000
+// times, and the shocked shell holds about 170 particles at resolution 3000
+// instead of 1-2 (equal masses at 3750 or 7500). Its state is then
+// measurable: over the central half of the shell (81 particles) the density
+// is -2.9% and the pressure -0.6% from the exact state. The shell is then
+// about 5% too hot (the overshoot of the shocked thin gas's internal energy
+// that LeBlanc is known for), so its density is 3% low; at 7500 both are
+// within 0.15%. The bound, 5%, is that overshoot: a shell that is not
+// resolved (one particle with equal masses) or not shocked fails it by far.
+// The light particles touching the dense gas see its heavy particles in
+// their density sums: a pressure blip at the contact (+6% at 3000, +0.05%
+// at 7500), not tested here.
+TEST_P(ShockTube, LeBlancWithLightThinParticlesResolvesTheShell) {
+  std::vector<std::string> o{"problem.resolution=3000", "problem.mass_ratio=0.01"};
+  for (const auto& j : jitter()) o.push_back(j);
+  const CaseResult c = run_case("leblanc", o, tag("leblanc_3000_mass_ratio"));
+  report(tag("leblanc_3000_mass_ratio"), c,
+         {"star_right_density_error", "star_right_pressure_error", "right_density_error",
+          "L1_density_relative"});
+  expect_tube_conservation(c);
+  const Snapshot<1> snap = read_snapshot<1>(c.final_snapshot());
+  // The shell, between the exact contact (0.748) and shock (0.886).
+  long shell = 0;
+  for (Eigen::Index i = 0; i < snap.particles.size(); ++i) {
+    const double x = snap.particles.position(0, i);
+    shell += x > 0.748 && x < 0.886;
+  }
+  EXPECT_GT(shell, 100);
+  EXPECT_LT(std::abs(metric(c.run, "star_right_density_error")), 0.05);
+  EXPECT_LT(std::abs(metric(c.run, "star_right_pressure_error")), 0.05);
+  EXPECT_LT(std::abs(metric(c.run, "right_density_error")), 0.01);
+  EXPECT_LT(metric(c.run, "L1_density_relative"), 0.01);
+}
+
 INSTANTIATE_TEST_SUITE_P(Stability, ShockTube, ::testing::Values("regular", "jittered"),
                          [](const auto& info) { return info.param; });
 

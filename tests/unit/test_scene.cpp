@@ -314,6 +314,26 @@ TEST(SceneDefaults, GlassLatticesFillWholeTiles) {
             2.0 * 1.1 * tube.kernel.support() * tube_state.particles.smoothing_length.maxCoeff());
 }
 
+// problem.mass_ratio: lighter thin-state particles shrink the thin state's
+// spacing by the same factor (1D: 0.01 on LeBlanc's 1000:1 densities gives
+// a spacing ratio of 10); a ratio that would pack the thin state tighter
+// than the dense one is refused, naming the smallest that would do.
+TEST(SceneDefaults, TheMassRatioSetsTheThinStatesSpacing) {
+  const Scene s = sph::load_scene(sph::problems_directory() / "leblanc.toml",
+                                  {"problem.resolution=1500", "problem.mass_ratio=0.01"});
+  const auto state = sph::generate_initial_state<1>(s);
+  const auto& p = state.particles;
+  EXPECT_EQ(p.size(), 1000 + 200);
+  EXPECT_NEAR(p.mass[1100] / p.mass[0], 0.01, 1e-12);
+  // The total mass is the exact one: 1 on [-1/3, 1/3) and 1e-3 on the rest.
+  EXPECT_NEAR(p.mass.sum(), 2.0 / 3.0 + 1e-3 * 4.0 / 3.0, 1e-12);
+  const std::string refused = config_error_of([&] {
+    sph::validate_initial_state(
+        sph::load_scene(sph::problems_directory() / "leblanc.toml", {"problem.mass_ratio=0.0001"}));
+  });
+  EXPECT_TRUE(contains(refused, "give at least the density ratio 0.001")) << refused;
+}
+
 TEST(SceneOverrides, LaterOverrideWins) {
   EXPECT_DOUBLE_EQ(load(kTube, {"time.end=0.1", "time.end=0.3"}).t_end, 0.3);
 }
