@@ -71,8 +71,9 @@ TEST(StabilitySedov, JitteredLatticeGivesTheSameBlast) {
 
 // On a relaxed glass (no lattice directions for the blast to run along) the
 // blast meets the lattice's bounds. Measured: relative L1 0.366 (2D res 64,
-// against the lattice's 0.32; the glass's density noise) and 0.260 (3D 32^3,
-// against 0.270), shock radius +4.7% against +5.0% (3D).
+// against the lattice's 0.32; the glass's density noise), 0.260 and 0.291
+// (3D 32^3 and 64^3, against 0.270 and 0.273), shock radius +4.7% and +2.8%
+// (against +5.0% and +2.6%).
 TEST(StabilitySedov, GlassGivesTheSameBlast) {
   const CaseResult c = run_case(
       "sedov", {"problem.dimension=2", "problem.resolution=64", "problem.lattice=\"glass\""},
