@@ -159,8 +159,9 @@ TEST(IndividualSteps, RestartContinuesBitForBit) {
 // A snapshot of a global-step run without a gradient pass (no switch) has
 // no div v; continuing it with individual steps evaluates afresh and runs on.
 TEST(IndividualSteps, ContinueAGlobalRunThatStoredNoDivergence) {
-  const std::vector<std::string> base{"problem.resolution=96", "time.end=0.04",
-                                      "output.every=0.02"};
+  // sod.toml switches its conductivity (a gradient pass): this run does not.
+  const std::vector<std::string> base{"problem.resolution=96", "time.end=0.04", "output.every=0.02",
+                                      "effects.artificial_conductivity.switch=\"none\""};
   TempFolder global_run("individual_from_global_a"), continued("individual_from_global_b");
   const RunResult g = run_in(named_scene("sod", base), global_run.path());
   ASSERT_EQ(g.snapshots.size(), 3u);
