@@ -9,9 +9,11 @@
 //  - sod_strong: L1 of density relative to the mean exact density (2.2).
 //    Its two jumps (contact 0.58 -> 6.0, shock 6.0 -> 1) smeared over a
 //    width w cost about (5.4 + 5.0) w / 4 in absolute L1 over the unit tube;
-//    the measured 0.074 at resolution 400 is w = 11 spacings (the shocked
-//    shell is only 19 spacings wide), relative 0.034; 0.061 at 200 and
-//    0.021 at 800 (order 0.75). Bound 0.045 at 400.
+//    the bound, relative 0.045 at resolution 400 (absolute 0.099), is
+//    w = 15 spacings, most of the shocked shell's 19: the waves must stay
+//    sharper than that. Measured with the scene's switched conductivity:
+//    0.0234 at 400 (0.0447 at 200, 0.0142 at 800); 0.0308 with a constant
+//    alpha_u.
 //  - vacuum: the double tube's ends are walls the gas hits at speed 2 (see
 //    vacuum.toml); shock_tube's compare() does not exclude those end shocks,
 //    so this test measures the L1 itself on the clean |x - 1| < 0.5. The
