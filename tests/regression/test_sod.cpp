@@ -111,8 +111,9 @@ TEST(SodRegression, ThreeDimensionalTubeHasTheExactStarStates) {
 }
 
 // Both states on a relaxed glass (problem.lattice = "glass"): no lattice to
-// be stretched, and the same bounds hold. Measured in 2D at 384 and 768:
-// contact jump 0.18% then 0.003%, worst state error 0.29% then 0.05%.
+// be stretched, and the same bounds hold. Measured in 2D at 384 and 768
+// (the scene's switched conductivity): contact jump 0.20% then 0.005%, worst
+// state error 0.27% then 0.04%, L1 2.93e-3 then 1.61e-3.
 TEST(SodRegression, TwoDimensionalTubeOnAGlassHasTheExactStarStates) {
   check_multi_d_tube(2, 384, "glass");
 }
