@@ -167,5 +167,12 @@ struct Glass {
 };
 template <int D>
 Glass<D> relaxed_glass(int per_axis, std::uint64_t seed, const GlassSettings& settings = {});
+// What crystal_lattice needs for `lattice`: the relaxed glass tile (glass_tile(D)
+// per axis) when it is a glass in 2D or 3D, else nothing.
+template <int D>
+VecArray<D> glass_cell(Lattice lattice, long seed);
+// The rms of rho / mean(rho) - 1 over the particles: how far from uniform.
+template <int D>
+double density_scatter(const Particles<D>& particles);
 
 }  // namespace sph

@@ -288,8 +288,7 @@ int write_glass(int per_axis, long seed, int max_steps, const std::string& kerne
                       {"glass_initial_density_scatter", glass.initial_scatter},
                       {"glass_relaxed_density_scatter", glass.scatter}};
   sph::write_snapshot<D>(out, p, domain, info);
-  const double mean = p.density.mean();
-  const double scatter = std::sqrt((p.density.array() / mean - 1.0).square().mean());
+  const double scatter = sph::density_scatter(p);
   std::cout << "Glass: " << p.size() << " particles in the periodic unit box, " << glass.steps
             << " relaxation steps; density scatter (rms of rho/mean - 1) " << glass.scatter
             << " (Wendland C4, relaxed; the start " << glass.initial_scatter << "), " << scatter

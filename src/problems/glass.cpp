@@ -24,15 +24,11 @@
 
 namespace sph {
 
-namespace {
-
 template <int D>
 double density_scatter(const Particles<D>& p) {
   const double mean = p.density.mean();
   return std::sqrt((p.density.array() / mean - 1.0).square().mean());
 }
-
-}  // namespace
 
 template <int D>
 Glass<D> relaxed_glass(int per_axis, std::uint64_t seed, const GlassSettings& settings) {
@@ -98,8 +94,16 @@ Glass<D> relaxed_glass(int per_axis, std::uint64_t seed, const GlassSettings& se
   return glass;
 }
 
-#define SPH_INSTANTIATE(D) \
-  template Glass<D> relaxed_glass<D>(int, std::uint64_t, const GlassSettings&);
+template <int D>
+VecArray<D> glass_cell(Lattice lattice, long seed) {
+  if (lattice != Lattice::glass || D == 1) return {};
+  return relaxed_glass<D>(glass_tile(D), static_cast<std::uint64_t>(seed)).positions;
+}
+
+#define SPH_INSTANTIATE(D)                                                      \
+  template Glass<D> relaxed_glass<D>(int, std::uint64_t, const GlassSettings&); \
+  template VecArray<D> glass_cell<D>(Lattice, long);                            \
+  template double density_scatter<D>(const Particles<D>&);
 SPH_INSTANTIATE(1)
 SPH_INSTANTIATE(2)
 SPH_INSTANTIATE(3)

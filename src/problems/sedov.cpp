@@ -112,9 +112,7 @@ struct Sedov {
     out.domain.upper.setOnes();
     Eigen::Matrix<int, D, 1> cells;
     cells.setConstant(static_cast<int>(per_axis / per_cell));
-    VecArray<D> glass;
-    if (lattice == Lattice::glass && D > 1)
-      glass = relaxed_glass<D>(glass_tile(D), static_cast<std::uint64_t>(s.seed)).positions;
+    const VecArray<D> glass = glass_cell<D>(lattice, s.seed);
     Particles<D>& p = out.particles;
     const VecArray<D> points =
         crystal_lattice<D>(lattice, out.domain.lower, out.domain.upper, cells, &glass);

@@ -307,10 +307,8 @@ struct ShockTube {
     const double x0 = t.interface;
     std::vector<VecArray<D>> blocks;
     std::vector<const analytic::GasState*> states;
-    // Both states tile the same glass, each at its own spacing.
-    VecArray<D> glass;
-    if (t.lattice == Lattice::glass && D > 1)
-      glass = relaxed_glass<D>(glass_tile(D), static_cast<std::uint64_t>(s.seed)).positions;
+    // Both states tile the same glass (if any), each at its own spacing.
+    const VecArray<D> glass = glass_cell<D>(t.lattice, s.seed);
     for (int side = 0; side < 2; ++side) {
       Vec<D> lower = out.domain.lower, upper = out.domain.upper;
       lower[0] = side == 0 ? -x0 : x0;
@@ -325,19 +323,18 @@ struct ShockTube {
     Particles<D>& p = out.particles;
     p.resize(n);
     const double box_volume = out.domain.size().prod();
-    // Equal masses: the whole tube's mass over its particles. Otherwise each
-    // state's over its own: the mass ratio is then exactly the layout's.
-    const double equal_mass = (t.left.density * 2 * x0 + t.right.density * 2 * (t.length - x0)) *
-                              box_volume / (2.0 * t.length) / static_cast<double>(n);
-    const double cross_section = box_volume / (2.0 * t.length);
-    const double side_mass[2] = {
-        t.left.density * 2 * x0 * cross_section / static_cast<double>(blocks[0].cols()),
-        t.right.density * 2 * (t.length - x0) * cross_section /
-            static_cast<double>(blocks[1].cols())};
+    // The tube's mass over its particles, the thin state's counting
+    // mass_ratio each (with equal masses, the count n itself).
+    const bool left_denser = t.left.density >= t.right.density;
+    const double weight[2] = {left_denser ? 1.0 : t.mass_ratio, left_denser ? t.mass_ratio : 1.0};
+    const double dense_mass = (t.left.density * 2 * x0 + t.right.density * 2 * (t.length - x0)) *
+                              box_volume / (2.0 * t.length) /
+                              (weight[0] * static_cast<double>(blocks[0].cols()) +
+                               weight[1] * static_cast<double>(blocks[1].cols()));
     Eigen::Index i = 0;
     for (int side = 0; side < 2; ++side) {
       const analytic::GasState& st = *states[side];
-      const double mass = t.mass_ratio == 1.0 ? equal_mass : side_mass[side];
+      const double mass = weight[side] * dense_mass;
       for (Eigen::Index k = 0; k < blocks[side].cols(); ++k, ++i) {
         p.position.col(i) = blocks[side].col(k);
         out.domain.wrap(p.position.col(i));
