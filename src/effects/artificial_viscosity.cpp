@@ -10,7 +10,8 @@
 namespace sph {
 
 const std::vector<std::string>& viscosity_switch_names() {
-  static const std::vector<std::string> names{"none", "morris_monaghan", "cullen_dehnen"};
+  static const std::vector<std::string> names{"none", "morris_monaghan", "cullen_dehnen",
+                                              "price_2018"};
   return names;
 }
 
@@ -73,17 +74,26 @@ void ArtificialViscosity<D>::advance(Particles<D>& p, const ActiveSet& active,
       const Eigen::Index i = active.index(k);
       const double dt = step.of(i);
       const double h = p.smoothing_length[i];
-      const double vsig = std::max(p.signal_velocity[i], 1e-300);
       const double div_rate =
           dt != 0.0 ? (p.velocity_divergence[i] - p.velocity_divergence_previous[i]) / dt : 0.0;
       const double A = p.viscosity_limiter[i] * std::max(-div_rate, 0.0);
-      const double alpha_loc =
-          std::max(s.alpha_min, s.alpha_max * h * h * A / (vsig * vsig + h * h * A));
+      // Cullen & Dehnen (2010) eqs. 13-14 measure A and the decay against
+      // the pair signal velocity; Price et al. (2018) eqs. 44-46 against the
+      // sound speed, with A weighted 10x and α_loc capped at α_max.
+      double speed, alpha_loc;
+      if (s.switch_kind == ViscositySwitch::price_2018) {
+        speed = std::max(p.sound_speed[i], 1e-300);
+        alpha_loc = std::min(s.alpha_max, 10.0 * h * h * A / (speed * speed));
+      } else {
+        speed = std::max(p.signal_velocity[i], 1e-300);
+        alpha_loc = s.alpha_max * h * h * A / (speed * speed + h * h * A);
+      }
+      alpha_loc = std::max(s.alpha_min, alpha_loc);
       if (p.alpha[i] < alpha_loc)
         p.alpha[i] = alpha_loc;
       else
         p.alpha[i] =
-            alpha_loc + (p.alpha[i] - alpha_loc) * std::exp(-std::abs(dt) * s.decay * vsig / h);
+            alpha_loc + (p.alpha[i] - alpha_loc) * std::exp(-std::abs(dt) * s.decay * speed / h);
       p.velocity_divergence_previous[i] = p.velocity_divergence[i];
     }
   }
@@ -104,15 +114,16 @@ Schema viscosity_keys() {
                20.0),
       bool_key("effects.artificial_viscosity.balsara", false, "Balsara (1995) shear limiter"),
       string_key("effects.artificial_viscosity.switch", "none",
-                 "time-dependent alpha_i (Morris & Monaghan 1997; Cullen & Dehnen 2010)",
+                 "time-dependent alpha_i (Morris & Monaghan 1997; Cullen & Dehnen 2010; "
+                 "Price et al. 2018)",
                  viscosity_switch_names()),
       real_key("effects.artificial_viscosity.alpha_min", 0.1, "switch: floor of alpha_i", 0.0,
                10.0),
       real_key("effects.artificial_viscosity.alpha_max", 1.0, "switch: ceiling of alpha_i", 0.0,
                10.0),
       real_key("effects.artificial_viscosity.decay", 0.1,
-               "switch: decay constant l in tau = h / (l c), or h / (l v_sig) for cullen_dehnen",
-               0.0, 10.0, true),
+               "switch: decay constant l in tau = h / (l c), h / (l v_sig) for cullen_dehnen", 0.0,
+               10.0, true),
   };
 }
 

@@ -93,6 +93,34 @@ TEST(CullenDehnenSwitch, JumpsToTheLocalValueThenDecaysWithItsTimeScale) {
   EXPECT_DOUBLE_EQ(p.velocity_divergence_previous[0], -30.0);
 }
 
+TEST(Price2018Switch, MeasuresTheShockIndicatorAgainstTheSoundSpeed) {
+  // Price et al. (2018) eqs. 44-46: α_loc = min(α_max, 10 h² A / c²) and
+  // decay as exp(-dt decay c / h), where Cullen & Dehnen use v_sig. A cold
+  // gas (c below v_sig) ahead of a shock therefore reaches α_max sooner.
+  Particles<1> p(1);
+  p.smoothing_length[0] = 0.1;
+  p.signal_velocity[0] = 2.0;  // ignored by this form
+  p.sound_speed[0] = 1.0;
+  p.viscosity_limiter.setOnes(1);
+  p.alpha.setZero(1);
+  p.velocity_divergence_previous.setZero(1);
+  ViscositySettings settings = *cullen_dehnen().viscosity;
+  settings.switch_kind = ViscositySwitch::price_2018;
+  const ArtificialViscosity<1> viscosity(settings);
+  const double dt = 0.01;
+  // A weak compression: 10 h² A / c² = 0.3, below the ceiling.
+  p.velocity_divergence.setConstant(1, -0.03);
+  viscosity.advance(p, ActiveSet::all(1), StepLengths{dt});
+  const double alpha_loc = 10.0 * 0.01 * (0.03 / dt) / 1.0;
+  EXPECT_DOUBLE_EQ(p.alpha[0], alpha_loc);
+  viscosity.advance(p, ActiveSet::all(1), StepLengths{dt});  // ∇·v unchanged: no source
+  EXPECT_NEAR(p.alpha[0], alpha_loc * std::exp(-dt * 0.1 * 1.0 / 0.1), 1e-15);
+  // A strong one is capped at α_max.
+  p.velocity_divergence.setConstant(1, -30.0);
+  viscosity.advance(p, ActiveSet::all(1), StepLengths{dt});
+  EXPECT_DOUBLE_EQ(p.alpha[0], 1.0);
+}
+
 TEST(ConductivitySwitch, GrowsAtAJumpInEnergyOnlyAndIsHeldDownInShocks) {
   // u jumps across x = 0.5 (a contact at rest): α_u,i grows there from its
   // floor and stays at the floor in the uniform parts.

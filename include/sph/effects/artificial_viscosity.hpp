@@ -22,7 +22,7 @@ namespace sph {
 template <int D>
 struct EffectSet;
 
-enum class ViscositySwitch { none, morris_monaghan, cullen_dehnen };
+enum class ViscositySwitch { none, morris_monaghan, cullen_dehnen, price_2018 };
 const std::vector<std::string>& viscosity_switch_names();  // in the order of the enum
 ViscositySwitch viscosity_switch_from_name(const std::string& name);
 
@@ -38,7 +38,11 @@ struct ViscositySettings {
   double decay = 0.1;
 
   bool time_dependent() const { return switch_kind != ViscositySwitch::none; }
-  bool cullen_dehnen() const { return switch_kind == ViscositySwitch::cullen_dehnen; }
+  // Both use Cullen & Dehnen's shock indicator d(∇·v)/dt and limiter ξ.
+  bool cullen_dehnen() const {
+    return switch_kind == ViscositySwitch::cullen_dehnen ||
+           switch_kind == ViscositySwitch::price_2018;
+  }
   bool needs_velocity_gradients() const { return balsara || time_dependent(); }
 };
 
