@@ -35,10 +35,10 @@ double radial_velocity(const Domain<D>& domain, const Particles<D>& p, Eigen::In
   return r > 0.0 ? p.velocity.col(i).dot(d) / r : 0.0;
 }
 
-// Shells [k w, (k+1) w) for r < r_max, of the particles' densities.
-template <int D>
-Bins bin_density(const Domain<D>& domain, const Particles<D>& p, const Vec<D>& centre, double width,
-                 double r_max) {
+// Shells [k w, (k+1) w) for r < r_max, of value(i, r_i) over the particles.
+template <int D, class Value>
+Bins bin_values(const Domain<D>& domain, const Particles<D>& p, const Vec<D>& centre, double width,
+                double r_max, Value&& value) {
   Bins bins;
   bins.width = width;
   const auto n = static_cast<std::size_t>(std::ceil(r_max / width));
@@ -48,10 +48,18 @@ Bins bin_density(const Domain<D>& domain, const Particles<D>& p, const Vec<D>& c
     const double r = radius(domain, p, i, centre);
     const auto b = static_cast<std::size_t>(r / width);
     if (r >= r_max || b >= n) continue;
-    bins.sum[b] += p.density[i];
+    bins.sum[b] += value(i, r);
     ++bins.count[b];
   }
   return bins;
+}
+
+// The same shells of the particles' densities.
+template <int D>
+Bins bin_density(const Domain<D>& domain, const Particles<D>& p, const Vec<D>& centre, double width,
+                 double r_max) {
+  return bin_values(domain, p, centre, width, r_max,
+                    [&](Eigen::Index i, double) { return p.density[i]; });
 }
 
 // Scanning outward from shell `from`, the radius where the binned mean first

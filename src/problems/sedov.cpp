@@ -16,7 +16,10 @@
 // relative to SedovTaylor::shock_radius; (ii) the peak of the binned density
 // relative to the exact post-shock density; (iii) the particle-weighted L1
 // of the binned density against the exact profile at the shell centres, for
-// r < 1.2 R.
+// r < 1.2 R; and (iv) the same L1 against the exact density binned at the
+// particles' own radii, which scores the shell that straddles R against the
+// mix of shocked and ambient gas it holds rather than against its centre's
+// value alone (1.0 when the centre lies just outside R).
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -156,10 +159,21 @@ struct Sedov {
     const double r_max = 1.2 * R;
     Comparison c;
     const double nan = std::nan("");
-    double R_sph = nan, r_peak = nan, rho_peak = nan, l1 = nan, scale = nan;
+    double R_sph = nan, r_peak = nan, rho_peak = nan, l1 = nan, scale = nan, l1_binned = nan;
     long particles = 0;
     if (R > 0.0) {
-      const radial::Bins bins = radial::bin_density(domain, p, centre, 0.5 / s.resolution, r_max);
+      const double width = 0.5 / s.resolution;
+      const radial::Bins bins = radial::bin_density(domain, p, centre, width, r_max);
+      // The exact density at the particles' radii, in the same shells.
+      const radial::Bins exact_bins =
+          radial::bin_values(domain, p, centre, width, r_max,
+                             [&](Eigen::Index, double r) { return sedov.sample(r, time).density; });
+      double binned_err = 0.0, binned_sum = 0.0;
+      for (std::size_t b = 0; b < bins.count.size(); ++b) {
+        binned_err += std::abs(bins.sum[b] - exact_bins.sum[b]);
+        binned_sum += exact_bins.sum[b];
+      }
+      if (binned_sum > 0.0) l1_binned = binned_err / binned_sum;
       std::size_t peak = 0;
       rho_peak = -1.0;
       double err = 0.0, sum = 0.0;
@@ -197,6 +211,9 @@ struct Sedov {
     c.metrics.push_back({"L1_density", l1, "particle-weighted mean |binned density - exact|"});
     c.metrics.push_back(
         {"L1_density_relative", l1 / scale, "L1_density / particle-weighted mean exact density"});
+    c.metrics.push_back({"L1_density_binned_exact", l1_binned,
+                         "sum over shells |sum rho - sum exact rho at the same particles' radii| / "
+                         "sum exact rho"});
     return c;
   }
 

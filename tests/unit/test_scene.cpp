@@ -5,10 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "../support/messages.hpp"
+#include "sph/analytic.hpp"
 #include "sph/kernel.hpp"
 #include "sph/problems.hpp"
 #include "sph/registry.hpp"
@@ -456,3 +458,38 @@ TEST(Scene, AStoredSceneWithTheOldArkodeKeysStillLoads) {
 }
 
 }  // namespace
+
+namespace {
+
+double comparison_metric(const sph::Comparison& c, const std::string& name) {
+  for (const auto& m : c.metrics)
+    if (m.name == name) return m.value;
+  ADD_FAILURE() << "no metric " << name;
+  return std::nan("");
+}
+
+}  // namespace
+
+TEST(SedovComparison, TheBinnedExactL1ScoresTheExactDensityAsExact) {
+  // Particles on the 2D lattice given the exact density at their own radii
+  // (t = 0.05, R = 0.258): the shells then hold exactly the binned exact
+  // profile, so L1_density_binned_exact is zero to round-off, while the
+  // shell-centre L1 still charges the shells whose centre lies on the other
+  // side of the jump (it scores a sharp, right shock as an error): about 50
+  // particles of the straddling shell off by up to rho2 - rho0 = 3 against
+  // ~1200 of exact density within 1.2 R, a few percent; above 0.01 here.
+  const sph::Scene scene = sph::load_scene(sph::problems_directory() / "sedov.toml",
+                                           {"problem.dimension=2", "problem.resolution=64"});
+  sph::InitialState<2> state = sph::generate_initial_state<2>(scene);
+  const double t = 0.05;
+  const sph::analytic::SedovTaylor exact(2, scene.eos.gamma, 1.0, 1.0);
+  sph::Particles<2>& p = state.particles;
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    const double r = (p.position.col(i) - sph::Vec<2>::Constant(0.5)).norm();
+    p.density[i] = exact.sample(r, t).density;
+  }
+  const auto c = sph::compare_with_exact(scene, p, state.domain, t);
+  ASSERT_TRUE(c.has_value());
+  EXPECT_LT(comparison_metric(*c, "L1_density_binned_exact"), 1e-12);
+  EXPECT_GT(comparison_metric(*c, "L1_density_relative"), 0.01);
+}
