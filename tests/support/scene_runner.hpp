@@ -1,6 +1,7 @@
 // Test support: run a scene in-process into a fresh temporary folder.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -38,11 +39,15 @@ inline RunResult run_in(const Scene& scene, const std::filesystem::path& out,
   return run_scene(scene, options);
 }
 
-inline double metric(const RunResult& r, const std::string& name) {
-  if (r.comparison)
-    for (const auto& m : r.comparison->metrics)
-      if (m.name == name) return m.value;
+// A named metric of a comparison, NaN if it has none (every bound then fails).
+inline double metric(const Comparison& c, const std::string& name) {
+  for (const auto& m : c.metrics)
+    if (m.name == name) return m.value;
   return std::nan("");
+}
+
+inline double metric(const RunResult& r, const std::string& name) {
+  return r.comparison ? metric(*r.comparison, name) : std::nan("");
 }
 
 }  // namespace sph::testing_support

@@ -5,11 +5,11 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cmath>
 #include <string>
 #include <vector>
 
 #include "../support/messages.hpp"
+#include "../support/scene_runner.hpp"
 #include "sph/analytic.hpp"
 #include "sph/kernel.hpp"
 #include "sph/problems.hpp"
@@ -459,17 +459,6 @@ TEST(Scene, AStoredSceneWithTheOldArkodeKeysStillLoads) {
 
 }  // namespace
 
-namespace {
-
-double comparison_metric(const sph::Comparison& c, const std::string& name) {
-  for (const auto& m : c.metrics)
-    if (m.name == name) return m.value;
-  ADD_FAILURE() << "no metric " << name;
-  return std::nan("");
-}
-
-}  // namespace
-
 TEST(SedovComparison, TheBinnedExactL1ScoresTheExactDensityAsExact) {
   // Particles on the 2D lattice given the exact density at their own radii
   // (t = 0.05, R = 0.258): the shells then hold exactly the binned exact
@@ -490,6 +479,6 @@ TEST(SedovComparison, TheBinnedExactL1ScoresTheExactDensityAsExact) {
   }
   const auto c = sph::compare_with_exact(scene, p, state.domain, t);
   ASSERT_TRUE(c.has_value());
-  EXPECT_LT(comparison_metric(*c, "L1_density_binned_exact"), 1e-12);
-  EXPECT_GT(comparison_metric(*c, "L1_density_relative"), 0.01);
+  EXPECT_LT(sph::testing_support::metric(*c, "L1_density_binned_exact"), 1e-12);
+  EXPECT_GT(sph::testing_support::metric(*c, "L1_density_relative"), 0.01);
 }
