@@ -43,6 +43,14 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # loop carries a branch to set it, and the loop does not vectorise. The
 # results are unchanged.
 add_compile_options(-fno-math-errno)
+# No code here reads or traps on the floating-point exception flags: without
+# this, GCC will not turn a comparison of doubles into a vector select (it
+# might raise "invalid"), and the kernel's batch loop (Kernel::evaluate_batch)
+# ran scalar with a branch per lane. It allows no reassociation; results move
+# at round-off only (3e-14 after 36 steps of a 3D tube: the loops that now
+# vectorise may fuse different multiply-adds), and stay bitwise the same on
+# any thread count.
+add_compile_options(-fno-trapping-math)
 if(CMAKE_BUILD_TYPE STREQUAL "Release" AND SPH_NATIVE AND NOT SPH_SANITIZE)
   # GCC 12 reports false -Wmaybe-uninitialized inside Eigen's AVX-512
   # reductions (avx512fintrin.h); the warning stays on for other builds.
