@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "sph/lanes.hpp"
+#include "sph/power.hpp"
 
 namespace sph {
 
@@ -392,7 +393,7 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
   const double support = kernel.support();
   const double w0 = kernel.w(0.0);
   const double mi = p.mass[i];
-  const double target = mi * std::pow(settings.eta, D);  // rho h^D at the root
+  const double target = mi * power<D>(settings.eta);  // rho h^D at the root
   ParticleResult result;
   double h = p.smoothing_length[i];
   double lo = 0.0, hi = std::numeric_limits<double>::infinity();
@@ -409,11 +410,11 @@ ParticleResult solve_particle(const CellList<D>& cells, const Particles<D>& p,
     double sum_w, sum_dh;
     kernel_sums<D>(kernel, candidates, h_inv, sum_w, sum_dh);
     // The self term: q = 0.
-    const double norm = kernel.normalisation() * std::pow(h_inv, D);
+    const double norm = kernel.normalisation() * power<D>(h_inv);
     const double rho = norm * (mi * w0 + sum_w);
     const double drho_dh = -norm * h_inv * (mi * D * w0 + sum_dh);
     result.evaluations += candidates.count;
-    const double h_D = std::pow(h, D);
+    const double h_D = power<D>(h);
     const double f = rho - target / h_D;
     (f < 0.0 ? lo : hi) = h;
     const double df_dh = drho_dh + D * target / (h_D * h);

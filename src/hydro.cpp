@@ -10,6 +10,7 @@
 #include <variant>
 
 #include "sph/lanes.hpp"
+#include "sph/power.hpp"
 
 namespace sph {
 
@@ -110,7 +111,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   // σ / h^(D+1): turns dw/dq into dW/dr (a pow per pair would cost more than
   // the rest of the pair term).
   ScalarArray g(n);
-  for (Eigen::Index i = 0; i < n; ++i) g[i] = kernel.normalisation() * std::pow(h_inv[i], D + 1);
+  for (Eigen::Index i = 0; i < n; ++i) g[i] = kernel.normalisation() * power<D + 1>(h_inv[i]);
   const ScalarArray A =
       p.pressure.cwiseQuotient(p.omega.cwiseProduct(p.density).cwiseProduct(p.density));
   const double* velocity = p.velocity.data();
@@ -197,7 +198,7 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
       const Eigen::Index i = rows.index(k);  // row k of the list
       const Vec<D> vi = p.velocity.col(i);
       const double hi_inv = h_inv[i];
-      const double gi = kernel.normalisation() * std::pow(hi_inv, D + 1);
+      const double gi = kernel.normalisation() * power<D + 1>(hi_inv);
       const double ui = p.internal_energy[i];
       Lanes div{}, laplacian{};
       std::array<Lanes, 3> curl{};
@@ -321,9 +322,9 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
         }
       });
       const double sign_i = divergence[i] < 0.0 ? -1.0 : 1.0;
-      const double norm = kernel.normalisation() * std::pow(h_inv[i], D);
+      const double norm = kernel.normalisation() * power<D>(h_inv[i]);
       const double R = norm * (sign_i * p.mass[i] * w0 + sum_lanes(sum)) / p.density[i];
-      const double weight = 2.0 * std::pow(1.0 - R, 4) * p.velocity_divergence[i];
+      const double weight = 2.0 * power<4>(1.0 - R) * p.velocity_divergence[i];
       const double numerator = weight * weight;
       const double denominator = numerator + shear_squared[i];
       p.viscosity_limiter[i] = denominator > 0.0 ? numerator / denominator : 0.0;
