@@ -457,8 +457,6 @@ TEST(Scene, AStoredSceneWithTheOldArkodeKeysStillLoads) {
   EXPECT_TRUE(contains(message, "'integrator.arkode.method'")) << message;
 }
 
-}  // namespace
-
 TEST(SedovComparison, TheBinnedExactL1ScoresTheExactDensityAsExact) {
   // Particles on the 2D lattice given the exact density at their own radii
   // (t = 0.05, R = 0.258): the shells then hold exactly the binned exact
@@ -482,3 +480,5 @@ TEST(SedovComparison, TheBinnedExactL1ScoresTheExactDensityAsExact) {
   EXPECT_LT(sph::testing_support::metric(*c, "L1_density_binned_exact"), 1e-12);
   EXPECT_GT(sph::testing_support::metric(*c, "L1_density_relative"), 0.01);
 }
+
+}  // namespace
