@@ -22,19 +22,24 @@ enum class KernelValues { gradients_at_hi_and_hj, gradient_at_hi, shape_at_hi };
 // The geometry of up to kSize neighbours of one particle, as arrays over the
 // neighbours (padded to whole lanes with pairs that add zero): separation,
 // distance, 1/r, q_i = r/h_i, q_j = r/h_j and the kernel values a pass asks
-// for. Filled by vector loops; the kernel is evaluated in batches.
-template <int D>
+// for (`Values`: a pass fills only what it reads, so the gathers of h_j and
+// the divisions it would not use are not made). Filled by vector loops; the
+// kernel is evaluated in batches.
+template <int D, KernelValues Values>
 class NeighbourBatch {
  public:
   static constexpr int kSize = Kernel::kBatch;
+  static constexpr bool kBothGradients = Values == KernelValues::gradients_at_hi_and_hj;
+  static constexpr bool kShape = Values == KernelValues::shape_at_hi;
   alignas(64) double dx[D][kSize];
   alignas(64) double r[kSize], r_inv[kSize], qi[kSize], qj[kSize], dwi[kSize], dwj[kSize];
+  alignas(64) double gj[kSize];       // σ / h_j^(D+1), with both gradients: turns dw/dq into dW/dr
   alignas(64) double wi[kSize];       // w(q_i), for the sums of W rather than ∇W
   alignas(64) std::int32_t j[kSize];  // the neighbour; a padding pair has j = i
 
   NeighbourBatch(const Domain<D>& domain, const Kernel& kernel, const double* position,
-                 const double* h_inv, KernelValues values)
-      : image_(domain), kernel_(kernel), position_(position), h_inv_(h_inv), values_(values) {}
+                 const double* h_inv)
+      : image_(domain), kernel_(kernel), position_(position), h_inv_(h_inv) {}
 
   // For each run of up to kSize neighbours in row k of `list` (particle i):
   // fills the batch, then calls group(base) for each kLanes of them.
@@ -53,6 +58,7 @@ class NeighbourBatch {
   void fill(Eigen::Index i, const std::int32_t* index, int n) {
     const Vec<D> xi = Eigen::Map<const Vec<D>>(position_ + D * i);
     const double hi_inv = h_inv_[i];
+    const double norm = kernel_.normalisation();
     const int padded = padded_to_lanes(n);
 #pragma omp simd
     for (int s = 0; s < n; ++s) {
@@ -61,16 +67,20 @@ class NeighbourBatch {
       double r2 = 0.0;
       for (int k = 0; k < D; ++k) {
         const double d = image_(xi[k] - position_[D * js + k], k);  // as Domain::separation
-        dx[k][s] = d;
+        if constexpr (!kShape) dx[k][s] = d;
         r2 += d * d;
       }
       const double rs = std::sqrt(r2);
       r[s] = rs;
       // 1/r, or 0 for coincident particles, with no division under a
       // branch (which would keep the loop from vectorising).
-      r_inv[s] = (rs > 0.0 ? 1.0 : 0.0) / (rs > 0.0 ? rs : 1.0);
+      if constexpr (!kShape) r_inv[s] = (rs > 0.0 ? 1.0 : 0.0) / (rs > 0.0 ? rs : 1.0);
       qi[s] = rs * hi_inv;
-      qj[s] = rs * h_inv_[js];
+      if constexpr (kBothGradients) {
+        const double hj_inv = h_inv_[js];
+        qj[s] = rs * hj_inv;
+        gj[s] = norm * power<D + 1>(hj_inv);
+      }
     }
     const double beyond = 2.0 * kernel_.support();  // q of a padding pair: w = dw = 0
     for (int s = n; s < padded; ++s) {
@@ -78,20 +88,20 @@ class NeighbourBatch {
       for (int k = 0; k < D; ++k) dx[k][s] = 0.0;
       r[s] = r_inv[s] = 0.0;
       qi[s] = qj[s] = beyond;
+      gj[s] = 0.0;
     }
-    if (values_ == KernelValues::shape_at_hi) {
+    if constexpr (kShape) {
       kernel_.w_batch(qi, wi, padded);
-      return;
+    } else {
+      kernel_.dw_dq_batch(qi, dwi, padded);
+      if constexpr (kBothGradients) kernel_.dw_dq_batch(qj, dwj, padded);
     }
-    kernel_.dw_dq_batch(qi, dwi, padded);
-    if (values_ == KernelValues::gradients_at_hi_and_hj) kernel_.dw_dq_batch(qj, dwj, padded);
   }
 
   MinimumImage<D> image_;
   const Kernel& kernel_;
   const double* position_;
   const double* h_inv_;
-  KernelValues values_;
 };
 
 // One neighbour loop with the pressure term and the given pair terms (one
@@ -102,28 +112,24 @@ template <int D, class... Terms>
 void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                 const NeighbourList& list, double signal_beta, const ActiveSet& active,
                 const Terms&... terms) {
-  const Eigen::Index n = p.size();
   const Eigen::Index rows = active.size();
   const double approach_factor = std::max(2.0, 0.5 * signal_beta);
   // Per-particle factors computed once, not once per pair: 1/h and
   // P/(Ω ρ²) (the pair loop then has a single division, 1/r).
   const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
-  // σ / h^(D+1): turns dw/dq into dW/dr (a pow per pair would cost more than
-  // the rest of the pair term).
-  ScalarArray g(n);
-  for (Eigen::Index i = 0; i < n; ++i) g[i] = kernel.normalisation() * power<D + 1>(h_inv[i]);
   const ScalarArray A =
       p.pressure.cwiseQuotient(p.omega.cwiseProduct(p.density).cwiseProduct(p.density));
   const double* velocity = p.velocity.data();
 #pragma omp parallel
   {
-    NeighbourBatch<D> batch(domain, kernel, p.position.data(), h_inv.data(),
-                            KernelValues::gradients_at_hi_and_hj);
+    NeighbourBatch<D, KernelValues::gradients_at_hi_and_hj> batch(domain, kernel, p.position.data(),
+                                                                  h_inv.data());
 #pragma omp for schedule(dynamic, 64)
     for (Eigen::Index k = 0; k < rows; ++k) {
       const Eigen::Index i = active.index(k);  // row k of the list
       const Vec<D> vi = p.velocity.col(i);
-      const double gi = g[i];
+      // σ / h_i^(D+1): turns dw/dq into dW/dr (NeighbourBatch makes h_j's).
+      const double gi = kernel.normalisation() * power<D + 1>(h_inv[i]);
       const double rhoi = p.density[i];
       const double Ai = A[i];
       const double ci = p.sound_speed[i];
@@ -143,7 +149,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
           const double r = batch.r[s], r_inv = batch.r_inv[s];
           // (dW/dr)/r at h_i and at h_j: ∇_i W = F dx.
           const double Fi = gi * batch.dwi[s] * r_inv;
-          const double Fj = g[j] * batch.dwj[s] * r_inv;
+          const double Fj = batch.gj[s] * batch.dwj[s] * r_inv;
           const double mj = p.mass[j];
           double vdotr = 0.0;
           for (int d = 0; d < D; ++d) vdotr += (vi[d] - velocity[D * j + d]) * batch.dx[d][s];
@@ -191,8 +197,8 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
   const double* velocity = p.velocity.data();
 #pragma omp parallel
   {
-    NeighbourBatch<D> batch(domain, kernel, p.position.data(), h_inv.data(),
-                            KernelValues::gradient_at_hi);
+    NeighbourBatch<D, KernelValues::gradient_at_hi> batch(domain, kernel, p.position.data(),
+                                                          h_inv.data());
 #pragma omp for schedule(dynamic, 64)
     for (Eigen::Index k = 0; k < rows.size(); ++k) {
       const Eigen::Index i = rows.index(k);  // row k of the list
@@ -306,8 +312,8 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
   const double* divergence = p.velocity_divergence.data();
 #pragma omp parallel
   {
-    NeighbourBatch<D> batch(domain, kernel, p.position.data(), h_inv.data(),
-                            KernelValues::shape_at_hi);
+    NeighbourBatch<D, KernelValues::shape_at_hi> batch(domain, kernel, p.position.data(),
+                                                       h_inv.data());
 #pragma omp for schedule(dynamic, 64)
     for (Eigen::Index k = 0; k < rows.size(); ++k) {
       const Eigen::Index i = rows.index(k);
