@@ -4,6 +4,16 @@
 // failed (non-physical state, unreadable snapshot).
 #include <omp.h>
 
+#include <cstdint>
+#include <cstdlib>  // defines __GLIBC__ on glibc
+#include <limits>
+
+#ifdef __GLIBC__
+#include <malloc.h>
+#include <sys/mman.h>
+#include <unistd.h>
+#endif
+
 #include <CLI/CLI.hpp>
 #include <cmath>
 #include <cstring>
@@ -336,9 +346,38 @@ int command_map(const std::string& snapshot, const std::string& field, int pixel
   return 0;
 }
 
+// Each pass allocates and frees arrays of N values. glibc would hand the
+// larger ones back to the system (blocks over its mmap threshold, and the
+// heap's free top), and every pass would then page-fault them in again; kept
+// in the heap, a short 3D tube runs 0.95x the wall time. The heap is also
+// reserved 1 GiB ahead and marked for transparent huge pages (where the
+// system offers them on request, as Debian's default `madvise` does): the
+// pair loops gather from a dozen arrays of N values, which in 4 KiB pages
+// miss the TLB, and each first touch is a page fault instead of one per
+// 2 MiB (a short 3D tube 0.8x again). Nothing is touched until used, and
+// results do not change.
+void tune_memory() {
+#ifdef __GLIBC__
+  constexpr std::size_t kReserve = std::size_t{1} << 30;
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);  // the largest glibc allows
+  mallopt(M_TRIM_THRESHOLD, std::numeric_limits<int>::max());
+  mallopt(M_TOP_PAD, static_cast<int>(kReserve));
+  // The first block that grows the heap grows it by the pad as well.
+  void* first = std::malloc(1 << 20);
+  const auto begin = reinterpret_cast<std::uintptr_t>(first);
+  const auto end = reinterpret_cast<std::uintptr_t>(sbrk(0));
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const std::uintptr_t from = (begin + kHuge - 1) & ~(kHuge - 1), to = end & ~(kHuge - 1);
+  if (first && to > from && to - from <= 2 * kReserve)
+    madvise(reinterpret_cast<void*>(from), to - from, MADV_HUGEPAGE);  // advice: may fail
+  std::free(first);
+#endif
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  tune_memory();
   sph::MpiSession mpi(argc, argv);  // a build with SPH_MPI=ON under mpirun: one rank each
   CLI::App app{"sph: smoothed particle hydrodynamics for standard gas-dynamics problems"};
   // The same entries as each snapshot's Code group and summary.json.
