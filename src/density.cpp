@@ -232,13 +232,17 @@ void gather_from_list(const std::vector<std::int32_t>& list, const Particles<D>&
   const std::size_t stride = static_cast<std::size_t>(padded_to_lanes(len) + kLanes);
   if (stream.size() < D * stride) stream.resize(2 * D * stride);
   std::array<const double*, D> x;
+  std::array<double*, D> axis;
+  for (int k = 0; k < D; ++k) x[k] = axis[k] = stream.data() + k * stride;
+  // One pass over the list: each j's coordinates are adjacent in memory, so
+  // one index load serves all D of them.
   const double* position = p.position.data();
-  for (int k = 0; k < D; ++k) {
-    double* axis = stream.data() + k * stride;
-    for (int t = 0; t < len; ++t) axis[t] = position[D * list[t] + k];
-    for (int t = len; t < len + kLanes; ++t) axis[t] = 0.0;
-    x[k] = axis;
+  for (int t = 0; t < len; ++t) {
+    const double* xj = position + static_cast<std::ptrdiff_t>(D) * list[t];
+    for (int k = 0; k < D; ++k) axis[k][t] = xj[k];
   }
+  for (int k = 0; k < D; ++k)
+    for (int t = len; t < len + kLanes; ++t) axis[k][t] = 0.0;
   const int n = append_within<D>(x, list.data(), 0, len, p.position.col(i), image, radius * radius,
                                  static_cast<std::int32_t>(i), out, 0);
   finish_candidates(p, n, out);
