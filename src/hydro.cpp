@@ -220,33 +220,45 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
             v[d] = vi[d] - velocity[D * j + d];
             x[d] = batch.dx[d][s];
           }
-          double vdotr = 0.0;
-          for (int d = 0; d < D; ++d) vdotr += v[d] * x[d];
-          div[l] += mF * vdotr;
-          if constexpr (D >= 2) {
-            curl[0][l] += mF * (v[1] * x[2] - v[2] * x[1]);
-            curl[1][l] += mF * (v[2] * x[0] - v[0] * x[2]);
-            curl[2][l] += mF * (v[0] * x[1] - v[1] * x[0]);
-          }
-          if constexpr (Limiter)
+          if constexpr (Limiter) {
+            // The whole matrix: ∇·v and ∇×v are its trace and antisymmetric
+            // part (taken after the sums), so they add no accumulators.
             for (int a = 0; a < D; ++a)
               for (int b = 0; b < D; ++b) gradient[a * D + b][l] += mF * v[a] * x[b];
+          } else {
+            double vdotr = 0.0;
+            for (int d = 0; d < D; ++d) vdotr += v[d] * x[d];
+            div[l] += mF * vdotr;
+            if constexpr (D >= 2) {
+              curl[0][l] += mF * (v[1] * x[2] - v[2] * x[1]);
+              curl[1][l] += mF * (v[2] * x[0] - v[0] * x[2]);
+              curl[2][l] += mF * (v[0] * x[1] - v[1] * x[0]);
+            }
+          }
           // Brookshaw (1985): ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij.
           if constexpr (Laplacian) laplacian[l] += mF / p.density[j] * (ui - p.internal_energy[j]);
         }
       });
       const double norm = 1.0 / (p.omega[i] * p.density[i]);
-      p.velocity_divergence[i] = -norm * sum_lanes(div);
-      const Eigen::Vector3d c(sum_lanes(curl[0]), sum_lanes(curl[1]), sum_lanes(curl[2]));
-      p.velocity_curl[i] = norm * c.norm();
       if constexpr (Limiter) {
-        // Traceless symmetric part of ∂v_a/∂x_b = -norm Σ m F (v_ij)_a dx_b.
+        // ∂v_a/∂x_b = -norm Σ m F (v_ij)_a dx_b: its trace, the curl from
+        // its antisymmetric part, and the traceless symmetric part S.
         Eigen::Matrix<double, D, D> V;
         for (int a = 0; a < D; ++a)
           for (int b = 0; b < D; ++b) V(a, b) = -norm * sum_lanes(gradient[a * D + b]);
+        p.velocity_divergence[i] = V.trace();
+        Eigen::Vector3d c = Eigen::Vector3d::Zero();
+        if constexpr (D == 2) c[2] = V(1, 0) - V(0, 1);
+        if constexpr (D == 3)
+          c = Eigen::Vector3d(V(2, 1) - V(1, 2), V(0, 2) - V(2, 0), V(1, 0) - V(0, 1));
+        p.velocity_curl[i] = c.norm();
         Eigen::Matrix<double, D, D> S = 0.5 * (V + V.transpose());
         S.diagonal().array() -= V.trace() / D;
         shear_squared[i] = S.squaredNorm();
+      } else {
+        p.velocity_divergence[i] = -norm * sum_lanes(div);
+        const Eigen::Vector3d c(sum_lanes(curl[0]), sum_lanes(curl[1]), sum_lanes(curl[2]));
+        p.velocity_curl[i] = norm * c.norm();
       }
       if constexpr (Laplacian) p.energy_laplacian[i] = 2.0 * sum_lanes(laplacian);
     }
