@@ -321,7 +321,8 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
   // neighbours converge (a shock), so shear flows alone do not raise α.
   p.viscosity_limiter.resize(n);
   const double w0 = kernel.w(0.0);
-  const double* divergence = p.velocity_divergence.data();
+  // sign(∇·v_j) m_j, one array for the loop to gather instead of two.
+  const ScalarArray signed_mass = (p.velocity_divergence.array() < 0.0).select(-p.mass, p.mass);
 #pragma omp parallel
   {
     NeighbourBatch<D, KernelValues::shape_at_hi> batch(domain, kernel, p.position.data(),
@@ -335,13 +336,11 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
         for (int l = 0; l < kLanes; ++l) {
           const int s = base + l;
           const std::int32_t j = batch.j[s];  // padding: j = i, w = 0
-          const double sign = divergence[j] < 0.0 ? -1.0 : 1.0;
-          sum[l] += sign * p.mass[j] * batch.wi[s];
+          sum[l] += signed_mass[j] * batch.wi[s];
         }
       });
-      const double sign_i = divergence[i] < 0.0 ? -1.0 : 1.0;
       const double norm = kernel.normalisation() * power<D>(h_inv[i]);
-      const double R = norm * (sign_i * p.mass[i] * w0 + sum_lanes(sum)) / p.density[i];
+      const double R = norm * (signed_mass[i] * w0 + sum_lanes(sum)) / p.density[i];
       const double weight = 2.0 * power<4>(1.0 - R) * p.velocity_divergence[i];
       const double numerator = weight * weight;
       const double denominator = numerator + shear_squared[i];
