@@ -322,6 +322,53 @@ TEST(HydroReference, PairLoopsMatchADirectSumOverAllPairs3D) {
   check_against_direct_sum<3>(12, 2.0);
 }
 
+// With the Cullen & Dehnen limiter the gradient pass sums only the velocity
+// gradient matrix and takes ∇·v from its trace and |∇×v| from its
+// antisymmetric part; without it, ∇·v and ∇×v are summed on their own (the
+// way the direct sum above checks). The same particles must give the same
+// values both ways, to round-off: the two differ only in how the same
+// products are grouped, a few ulps of each of ~60 terms per particle, far
+// below 1e-12 of the largest value. A curl component taken from the wrong
+// entries, or from the symmetric part, changes |∇×v| at order one in this
+// random velocity field (a component's sign alone would not: only the norm
+// is kept).
+template <int D>
+void check_limiter_path_gradients(int per_axis) {
+  Domain<D> domain;
+  Particles<D> p = disordered_gas<D>(per_axis, domain, 31 + D);
+  const Kernel kernel = Kernel::from_name("cubic_spline", D);
+  RightHandSide<D> rhs(domain, kernel, DensitySettings{}, EquationOfState{}, EffectSettings{});
+  rhs.evaluate(p);
+  GradientRequest plain;
+  plain.velocity_gradients = true;
+  GradientRequest limited = plain;
+  limited.cullen_dehnen_limiter = true;
+  Particles<D> a = p, b = p;
+  compute_velocity_gradients(a, domain, kernel, rhs.neighbours(), plain);
+  compute_velocity_gradients(b, domain, kernel, rhs.neighbours(), limited);
+  const double div_scale = a.velocity_divergence.cwiseAbs().maxCoeff();
+  const double curl_scale = a.velocity_curl.cwiseAbs().maxCoeff();
+  ASSERT_GT(div_scale, 0.0);
+  double worst_div = 0.0, worst_curl = 0.0;
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    worst_div = std::max(worst_div, std::abs(a.velocity_divergence[i] - b.velocity_divergence[i]));
+    worst_curl = std::max(worst_curl, std::abs(a.velocity_curl[i] - b.velocity_curl[i]));
+  }
+  EXPECT_LT(worst_div, 1e-12 * div_scale) << D << "D div v";
+  if constexpr (D >= 2) {
+    ASSERT_GT(curl_scale, 0.0);
+    EXPECT_LT(worst_curl, 1e-12 * curl_scale) << D << "D curl v";
+  } else {
+    EXPECT_EQ(b.velocity_curl.cwiseAbs().maxCoeff(), 0.0) << "1D has no curl";
+  }
+}
+
+TEST(HydroReference, LimiterPathTakesDivergenceAndCurlFromTheGradientMatrix) {
+  check_limiter_path_gradients<1>(200);
+  check_limiter_path_gradients<2>(32);
+  check_limiter_path_gradients<3>(12);
+}
+
 // Every pair loop, with every switch on, gives the same bits on one and on
 // two threads: each particle's sums are made by one thread in a fixed order.
 template <int D>
