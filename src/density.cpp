@@ -15,6 +15,11 @@
 
 namespace sph {
 
+const std::vector<std::string>& formulation_names() {
+  static const std::vector<std::string> names{"density_energy", "pressure_energy"};
+  return names;
+}
+
 namespace {
 
 template <int D>

@@ -17,7 +17,12 @@ namespace sph {
 namespace {
 
 // Which kernel values a NeighbourBatch evaluates.
-enum class KernelValues { gradients_at_hi_and_hj, gradient_at_hi, shape_at_hi };
+enum class KernelValues {
+  gradients_at_hi_and_hj,
+  gradient_at_hi,
+  shape_at_hi,
+  shape_and_slope_at_hi
+};
 
 // The geometry of up to kSize neighbours of one particle, as arrays over the
 // neighbours (padded to whole lanes with pairs that add zero): separation,
@@ -30,11 +35,14 @@ class NeighbourBatch {
  public:
   static constexpr int kSize = Kernel::kBatch;
   static constexpr bool kBothGradients = Values == KernelValues::gradients_at_hi_and_hj;
-  static constexpr bool kShape = Values == KernelValues::shape_at_hi;
+  static constexpr bool kShape =
+      Values == KernelValues::shape_at_hi || Values == KernelValues::shape_and_slope_at_hi;
+  static constexpr bool kSlope = Values == KernelValues::shape_and_slope_at_hi;
   alignas(64) double dx[D][kSize];
   alignas(64) double r[kSize], r_inv[kSize], qi[kSize], qj[kSize], dwi[kSize], dwj[kSize];
   alignas(64) double gj[kSize];       // σ / h_j^(D+1), with both gradients: turns dw/dq into dW/dr
   alignas(64) double wi[kSize];       // w(q_i), for the sums of W rather than ∇W
+                                      // (and dwi = w'(q_i) with them, for ∂W/∂h)
   alignas(64) std::int32_t j[kSize];  // the neighbour; a padding pair has j = i
 
   NeighbourBatch(const Domain<D>& domain, const Kernel& kernel, const double* position,
@@ -92,6 +100,7 @@ class NeighbourBatch {
     }
     if constexpr (kShape) {
       kernel_.w_batch(qi, wi, padded);
+      if constexpr (kSlope) kernel_.dw_dq_batch(qi, dwi, padded);
     } else {
       kernel_.dw_dq_batch(qi, dwi, padded);
       if constexpr (kBothGradients) kernel_.dw_dq_batch(qj, dwj, padded);
@@ -108,10 +117,10 @@ class NeighbourBatch {
 // per effect, in the effect list's order; NoPairTerm for an effect that is
 // off) compiled in. The geometry and the kernel come from NeighbourBatch;
 // the pair terms are summed in fixed lanes (lanes.hpp).
-template <int D, class... Terms>
+template <int D, bool PressureEnergy, class... Terms>
 void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                 const NeighbourList& list, double signal_beta, const ActiveSet& active,
-                const Terms&... terms) {
+                const PressureEnergyFactors& pe, const Terms&... terms) {
   const Eigen::Index rows = active.size();
   const double approach_factor = std::max(2.0, 0.5 * signal_beta);
   // Per-particle factors computed once, not once per pair: 1/h and
@@ -120,6 +129,9 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   const ScalarArray A =
       p.pressure.cwiseQuotient(p.omega.cwiseProduct(p.density).cwiseProduct(p.density));
   const double* velocity = p.velocity.data();
+  const double* B = pe.weight;  // pressure-energy: q_i / P̄_i and G_i
+  const double* G = pe.h_term;
+  const double gm1 = pe.gamma_minus_1;
 #pragma omp parallel
   {
     NeighbourBatch<D, KernelValues::gradients_at_hi_and_hj> batch(domain, kernel, p.position.data(),
@@ -135,6 +147,12 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       const double ci = p.sound_speed[i];
       const double ui = p.internal_energy[i];
       const double Pi = p.pressure[i];
+      double Bi = 0.0, Gi = 0.0, qi = 0.0;
+      if constexpr (PressureEnergy) {
+        Bi = B[i];
+        Gi = G[i];
+        qi = gm1 * ui;
+      }
       std::tuple<Terms...> local(terms...);
       std::apply([&](auto&... term) { (term.begin(i), ...); }, local);
       std::array<Lanes, D> acc{};
@@ -155,8 +173,15 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
           for (int d = 0; d < D; ++d) vdotr += (vi[d] - velocity[D * j + d]) * batch.dx[d][s];
           const double cj = p.sound_speed[j];
           // Pressure pair term and the matching energy term.
-          double along = mj * (Ai * Fi + A[j] * Fj);
-          double e = mj * Ai * Fi * vdotr;
+          double along, e;
+          if constexpr (PressureEnergy) {
+            const double ti = Bi * (gm1 * p.internal_energy[j] - Gi) * Fi;
+            along = mj * (ti + B[j] * (qi - G[j]) * Fj);
+            e = mj * ti * vdotr;
+          } else {
+            along = mj * (Ai * Fi + A[j] * Fj);
+            e = mj * Ai * Fi * vdotr;
+          }
           const double w = vdotr * r_inv;
           const double approach = w < 0.0 ? -w : 0.0;
           const double v = 0.5 * (ci + cj) + approach_factor * approach;
@@ -270,19 +295,61 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
 template <int D>
 void compute_forces(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                     const NeighbourList& list, double signal_beta, const PairTermSet<D>& pair_terms,
-                    const ActiveSet* active) {
+                    const ActiveSet* active, const PressureEnergyFactors* pressure_energy) {
   const ActiveSet rows = active ? *active : ActiveSet::all(p.size());
-  // One instantiation per combination of the effects' pair terms, chosen
-  // here once per pass.
+  // One instantiation per combination of the effects' pair terms and the
+  // formulation, chosen here once per pass.
   std::apply(
       [&](const auto&... variants) {
         std::visit(
             [&](const auto&... terms) {
-              force_loop<D>(p, domain, kernel, list, signal_beta, rows, terms...);
+              if (pressure_energy)
+                force_loop<D, true>(p, domain, kernel, list, signal_beta, rows, *pressure_energy,
+                                    terms...);
+              else
+                force_loop<D, false>(p, domain, kernel, list, signal_beta, rows,
+                                     PressureEnergyFactors{}, terms...);
             },
             variants...);
       },
       pair_terms);
+}
+
+template <int D>
+void compute_pressure_sums(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
+                           const NeighbourList& list, double gamma, ScalarArray& weight,
+                           ScalarArray& h_term) {
+  const Eigen::Index n = p.size();
+  const double gm1 = gamma - 1.0;
+  const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
+  const ScalarArray mq = gm1 * p.mass.cwiseProduct(p.internal_energy);  // (γ-1) m u
+  weight.resize(n);
+  h_term.resize(n);
+  const double w0 = kernel.w(0.0);
+#pragma omp parallel
+  {
+    NeighbourBatch<D, KernelValues::shape_and_slope_at_hi> batch(domain, kernel, p.position.data(),
+                                                                 h_inv.data());
+#pragma omp for schedule(dynamic, 64)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      Lanes sum{}, slope{};  // Σ (γ-1) m_j u_j w(q) and Σ (γ-1) m_j u_j (D w + q w')
+      batch.for_each_group(list, i, i, [&](int base) {
+#pragma omp simd
+        for (int l = 0; l < kLanes; ++l) {
+          const int s = base + l;
+          const std::int32_t j = batch.j[s];  // padding: j = i, w = w' = 0
+          sum[l] += mq[j] * batch.wi[s];
+          slope[l] += mq[j] * (D * batch.wi[s] + batch.qi[s] * batch.dwi[s]);
+        }
+      });
+      const double norm = kernel.normalisation() * power<D>(h_inv[i]);
+      const double P_bar = norm * (mq[i] * w0 + sum_lanes(sum));
+      const double dP_dh = -norm * h_inv[i] * (D * mq[i] * w0 + sum_lanes(slope));
+      p.pressure[i] = P_bar;
+      weight[i] = P_bar > 0.0 ? gm1 * p.internal_energy[i] / P_bar : 0.0;
+      h_term[i] = p.smoothing_length[i] * dP_dh / (D * p.density[i] * p.omega[i]);
+    }
+  }
 }
 
 template <int D>
@@ -352,7 +419,10 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
 #define SPH_INSTANTIATE(D)                                                                    \
   template void compute_forces<D>(Particles<D>&, const Domain<D>&, const Kernel&,             \
                                   const NeighbourList&, double, const PairTermSet<D>&,        \
-                                  const ActiveSet*);                                          \
+                                  const ActiveSet*, const PressureEnergyFactors*);            \
+  template void compute_pressure_sums<D>(Particles<D>&, const Domain<D>&, const Kernel&,      \
+                                         const NeighbourList&, double, ScalarArray&,          \
+                                         ScalarArray&);                                       \
   template void compute_velocity_gradients<D>(Particles<D>&, const Domain<D>&, const Kernel&, \
                                               const NeighbourList&, const GradientRequest&,   \
                                               const ActiveSet*, const std::function<void()>&);

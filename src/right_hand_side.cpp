@@ -32,9 +32,18 @@ void RightHandSide<D>::evaluate(Particles<D>& p) {
   density_kernel_evaluations_ += density_stats_.kernel_evaluations;
   eos_.apply(p);
   symmetric_from_gathered(gathered_, neighbours_);
+  PressureEnergyFactors factors;
+  const bool pressure_energy = density_settings_.formulation == Formulation::pressure_energy;
+  if (pressure_energy) {
+    // P̄ replaces the EOS pressure before the effects read it.
+    compute_pressure_sums(p, domain_, kernel_, neighbours_, eos_.gamma, pressure_weight_,
+                          pressure_h_term_);
+    factors = {pressure_weight_.data(), pressure_h_term_.data(), eos_.gamma - 1.0};
+  }
   effects_.for_each([&](const auto& effect) { effect.allocate(p); });
   if (gradients_.any()) compute_velocity_gradients(p, domain_, kernel_, neighbours_, gradients_);
-  compute_forces(p, domain_, kernel_, neighbours_, signal_beta_, effects_.pair_terms(p));
+  compute_forces(p, domain_, kernel_, neighbours_, signal_beta_, effects_.pair_terms(p), nullptr,
+                 pressure_energy ? &factors : nullptr);
   const ActiveSet all = ActiveSet::all(p.size());
   effects_.for_each([&](const auto& effect) { effect.apply(p, all); });
   ++evaluations_;
@@ -49,6 +58,10 @@ void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::i
     distribution_->evaluate_active(*this, p, list);
     return;
   }
+  // The scene refuses this (individual steps, ranks): an inactive
+  // neighbour's P̄ would be stale.
+  if (density_settings_.formulation == Formulation::pressure_energy)
+    throw std::logic_error("pressure-energy SPH evaluates every particle at once (evaluate())");
   const ActiveSet active = ActiveSet::of(list, p.size());
   for (Eigen::Index i = 0; i < p.size(); ++i) domain_.wrap(p.position.col(i));
   density_stats_ = compute_density(p, domain_, kernel_, density_settings_, cells_, &gathered_,

@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "sph/budget.hpp"
+#include "sph/choices.hpp"
 #include "sph/registry.hpp"
 
 namespace sph {
@@ -50,6 +51,11 @@ Schema common_keys() {
                "candidate lists kept between steps reach this fraction beyond the gather radius "
                "(0: none kept); the results are the same, only the search's cost changes",
                0.0, 1.0),
+      string_key("density.formulation", "density_energy",
+                 "density_energy: force from P(rho, u); pressure_energy: from the kernel sum "
+                 "of (gamma - 1) m u (Hopkins 2013), smooth across contacts (ideal gas, "
+                 "global steps, one rank)",
+                 formulation_names()),
       real_key("parallel.rebalance", 1.2,
                "on several ranks (MPI): cut the box again when the busiest rank has this many "
                "times the mean work; the results are the same, only the balance changes",
@@ -280,6 +286,8 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
   s.h_tolerance = c.real("density.tolerance");
   s.h_max_iterations = c.integer("density.max_iterations");
   s.list_skin = c.real("density.list_skin");
+  s.formulation = choice_from_name<Formulation>(formulation_names(),
+                                                c.string("density.formulation"), "formulation");
   s.rebalance = c.real("parallel.rebalance");
   s.integrator = &find_component(integrator_entries(), c.string("integrator.name"), "integrator");
   s.time_steps = {c.real("integrator.cfl"), c.real("integrator.force_factor")};
@@ -287,6 +295,12 @@ Scene resolve(toml::table document, const std::string& name, const std::string& 
   s.eos = {
       find_component(equation_of_state_entries(), c.string("eos.name"), "equation of state").kind,
       c.real("eos.gamma"), c.real("eos.sound_speed")};
+  if (s.formulation == Formulation::pressure_energy &&
+      s.eos.kind != EquationOfState::Kind::ideal_gas)
+    throw ConfigError(source +
+                      ": density.formulation = \"pressure_energy\" smooths (gamma - 1) m u, the "
+                      "pressure of an ideal gas; use eos.name = \"ideal_gas\" or "
+                      "density.formulation = \"density_energy\"");
   s.effects.enabled = c.string_list("effects.enabled");
   for (const auto& entry : effect_entries())
     if (std::find(s.effects.enabled.begin(), s.effects.enabled.end(), entry.name) !=

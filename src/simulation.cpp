@@ -153,6 +153,11 @@ double momentum_error(double scale, const Totals& start, const Totals& end, int 
 // leapfrog, with global or individual steps (ARKODE would need a parallel
 // vector and error norm).
 void check_distributable(const Scene& scene, int ranks) {
+  if (scene.formulation == Formulation::pressure_energy)
+    throw ConfigError("running on " + std::to_string(ranks) +
+                      " ranks: density.formulation = \"pressure_energy\" runs on one rank only "
+                      "(the halo exchange does not carry P-bar); use one rank or "
+                      "density.formulation = \"density_energy\"");
   if (scene.integrator->name != "leapfrog")
     throw ConfigError("running on " + std::to_string(ranks) + " ranks: integrator.name = '" +
                       scene.integrator->name +

@@ -9,7 +9,7 @@ RightHandSide<D> make_right_hand_side(const Scene& scene, const Domain<D>& domai
   return RightHandSide<D>(
       domain, scene.kernel,
       DensitySettings{scene.eta, scene.h_tolerance, static_cast<int>(scene.h_max_iterations),
-                      scene.list_skin},
+                      scene.list_skin, scene.formulation},
       scene.eos, scene.effects);
 }
 

@@ -19,7 +19,7 @@ endforeach()
 # The MPI build's checks: scripts under mpirun (tests/mpi/mpi_test.sh).
 if(SPH_MPI)
   foreach(case same_sedov3d same_sod3d same_sedov3d_individual same_sod3d_individual rebalance restart
-               too_many_ranks unwritable_output arkode scaling_tool)
+               too_many_ranks unwritable_output arkode pressure_energy scaling_tool)
     add_test(NAME mpi.${case}
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi/mpi_test.sh $<TARGET_FILE:sph> ${case})
     set_tests_properties(mpi.${case} PROPERTIES LABELS mpi TIMEOUT 300)

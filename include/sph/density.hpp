@@ -24,6 +24,14 @@
 
 namespace sph {
 
+// What the kernel sum smooths and the pressure force is built from:
+//  - density_energy: ρ_i = Σ m_j W_ij, P_i = P(ρ_i, u_i) (Price 2012);
+//  - pressure_energy: P̄_i = Σ (γ-1) m_j u_j W_ij as well, and the force from
+//    P̄ (Hopkins 2013, MNRAS 428, 2840): the pressure stays smooth across a
+//    contact discontinuity, where ρ and u jump but P does not.
+enum class Formulation { density_energy, pressure_energy };
+const std::vector<std::string>& formulation_names();  // in the order of the enum
+
 struct DensitySettings {
   double eta = 1.2;
   double tolerance = 1e-6;  // relative change in h that counts as converged
@@ -31,6 +39,7 @@ struct DensitySettings {
   // Candidate lists kept between passes (GatherCache): list radius / gather
   // radius - 1. 0 keeps none; the results are the same either way.
   double list_skin = 0.0;
+  Formulation formulation = Formulation::density_energy;
 };
 
 // Candidate lists kept from one density pass to the next (a Verlet skin).

@@ -28,10 +28,34 @@ namespace sph {
 // approach speed), and never less than Phantom's c + 2|w|. With `active`,
 // only those particles (row k of `neighbours` is particle active.index(k));
 // the others keep what they have.
+//
+// With `pressure_energy` (compute_pressure_sums) the pressure term is that
+// of pressure-energy SPH (Hopkins 2013, MNRAS 428, 2840, eqs. 17-19), with
+// q = (γ-1) u and the grad-h factor f_ij = 1 - G_i / q_j:
+//   dv_i/dt = -Σ_j m_j [ B_i (q_j - G_i) ∇_i W_ij(h_i) + B_j (q_i - G_j) ∇_i W_ij(h_j) ]
+//   du_i/dt =  Σ_j m_j B_i (q_j - G_i) v_ij · ∇_i W_ij(h_i),   B_i = q_i / P̄_i,
+// as antisymmetric as the density-energy one.
+struct PressureEnergyFactors {
+  const double* weight = nullptr;  // B_i = (γ-1) u_i / P̄_i
+  const double* h_term = nullptr;  // G_i = h_i ∂P̄_i/∂h_i / (D ρ_i Ω_i)
+  double gamma_minus_1 = 2.0 / 3.0;
+};
+
 template <int D>
 void compute_forces(Particles<D>& particles, const Domain<D>& domain, const Kernel& kernel,
                     const NeighbourList& neighbours, double signal_beta,
-                    const PairTermSet<D>& pair_terms, const ActiveSet* active = nullptr);
+                    const PairTermSet<D>& pair_terms, const ActiveSet* active = nullptr,
+                    const PressureEnergyFactors* pressure_energy = nullptr);
+
+// Pressure-energy SPH's pressure (all particles, global steps): at each
+// particle's h from the density pass,
+//   P̄_i = Σ_j (γ-1) m_j u_j W_ij(h_i)   (self included),
+// written to `pressure`, and the factors B_i and G_i of compute_forces.
+// A particle with P̄_i = 0 (no internal energy around it) gets B_i = 0.
+template <int D>
+void compute_pressure_sums(Particles<D>& particles, const Domain<D>& domain, const Kernel& kernel,
+                           const NeighbourList& neighbours, double gamma, ScalarArray& weight,
+                           ScalarArray& h_term);
 
 // ∇·v and |∇×v| per particle (Price 2012 eq. 4.35-style estimates with the
 // grad-h factor), for the Balsara limiter and the viscosity switches; and

@@ -161,6 +161,7 @@ class RightHandSide {
   NeighbourList gathered_;       // r < H h_i, from the density pass
   GatherCache<D> gather_cache_;  // candidate lists kept between passes (density.list_skin)
   NeighbourList neighbours_;     // r < H max(h_i, h_j), for every pair loop
+  ScalarArray pressure_weight_, pressure_h_term_;  // pressure-energy SPH's B_i and G_i
   DensityStatistics density_stats_;
   Distribution<D>* distribution_ = nullptr;
   std::int64_t evaluations_ = 0;

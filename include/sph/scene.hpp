@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "sph/config.hpp"
+#include "sph/density.hpp"
 #include "sph/effects.hpp"
 #include "sph/eos.hpp"
 #include "sph/kernel.hpp"
@@ -47,8 +48,9 @@ struct Scene {
   double eta = 1.2;
   double h_tolerance = 1e-6;
   long h_max_iterations = 50;
-  double list_skin = 0.15;  // density.list_skin
-  double rebalance = 1.2;   // parallel.rebalance
+  double list_skin = 0.15;                                // density.list_skin
+  Formulation formulation = Formulation::density_energy;  // density.formulation
+  double rebalance = 1.2;                                 // parallel.rebalance
 
   const IntegratorEntry* integrator = nullptr;  // the registry's entry, set by resolve
   TimeStepSettings time_steps;                  // integrator.cfl, integrator.force_factor

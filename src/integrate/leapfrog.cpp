@@ -80,6 +80,12 @@ std::unique_ptr<Integrator<D>> make_leapfrog(const Scene& scene, RightHandSide<D
       throw ConfigError(scene.source +
                         ": integrator.fixed_dt is a global step; it needs "
                         "integrator.leapfrog.time_steps = \"global\"");
+    // An inactive particle's P̄ would go stale while its neighbours' u change.
+    if (scene.formulation == Formulation::pressure_energy)
+      throw ConfigError(scene.source +
+                        ": density.formulation = \"pressure_energy\" runs with global steps "
+                        "only; use integrator.leapfrog.time_steps = \"global\" or "
+                        "density.formulation = \"density_energy\"");
     BlockStepSettings settings;
     settings.steps = scene.time_steps;
     settings.max_depth = static_cast<int>(c.integer("integrator.leapfrog.max_depth"));

@@ -17,6 +17,7 @@
 #   rebalance                 the box cut again at every step (parallel.rebalance
 #                             = 1): particles move ranks, the answers do not
 #   arkode                    refused on several ranks, with what would work
+#   pressure_energy           the same for density.formulation = "pressure_energy"
 #   scaling_tool              tools/mpi_scaling runs and prints its tables and model
 set -euo pipefail
 SPH=$1
@@ -30,6 +31,22 @@ trap 'rm -rf "$WORK"' EXIT
 cd "$WORK"
 mpi() { local n=$1; shift; mpirun -n "$n" --oversubscribe --bind-to none "$SPH" "$@"; }
 fail() { echo "FAIL: $*"; exit 1; }
+
+# A 2D Sod run on 2 ranks with the overrides "$@" is refused: exit 2, one
+# error line naming the way out ($1), no output folder.
+refused_on_two_ranks() {
+  local way_out=$1; shift
+  set +e
+  mpi 2 run sod --set problem.dimension=2 --set problem.resolution=32 "$@" \
+    --out refused > out.txt 2> err.txt
+  local rc=$?
+  set -e
+  cat err.txt
+  [[ $rc -eq 2 ]] || fail "exit status $rc, not 2"
+  [[ $(grep -c "^error:" err.txt) -eq 1 ]] || fail "not one error line"
+  grep -qF "$way_out" err.txt || fail "no way out named"
+  [[ ! -e refused ]] || fail "an output folder was made"
+}
 
 same_answers() {
   "$SPH" run "$@" --out one --quiet > /dev/null
@@ -111,16 +128,12 @@ case "$CASE" in
     [[ $(grep -c "^error:" err.txt) -eq 1 ]] || fail "not one error line"
     ;;
   arkode)
-    set +e
-    mpi 2 run sod --set problem.dimension=2 --set problem.resolution=32 \
-      --set integrator.name='"arkode"' --out ark > out.txt 2> err.txt
-    rc=$?
-    set -e
-    cat err.txt
-    [[ $rc -eq 2 ]] || fail "exit status $rc, not 2"
-    [[ $(grep -c "^error:" err.txt) -eq 1 ]] || fail "not one error line"
-    grep -q 'use integrator.name = "leapfrog" or one rank' err.txt || fail "no way out named"
-    [[ ! -e ark ]] || fail "an output folder was made"
+    refused_on_two_ranks 'use integrator.name = "leapfrog" or one rank' \
+      --set integrator.name='"arkode"'
+    ;;
+  pressure_energy)
+    refused_on_two_ranks 'use one rank or density.formulation = "density_energy"' \
+      --set density.formulation='"pressure_energy"'
     ;;
   scaling_tool)
     TOOLS=$(cd "$(dirname "${BASH_SOURCE[0]}")/../../tools" && pwd)

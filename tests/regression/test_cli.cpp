@@ -397,6 +397,28 @@ TEST_F(Cli, SetCanEnableAnEffect) {
   EXPECT_TRUE(contains(r.out, "[effects.artificial_viscosity]\nalpha = 1.0\n"));
 }
 
+// Pressure-energy SPH needs an ideal gas (P̄ smooths (γ-1) m u) and global
+// steps (an inactive neighbour's P̄ would go stale): both refused in one line
+// that names the way out, with nothing written.
+TEST_F(Cli, PressureEnergyRefusesWhatItCannotRun) {
+  const std::string pe = "run sod " + kTinyRun + " --set 'density.formulation=\"pressure_energy\"'";
+  const Result isothermal =
+      run(pe + " --set 'eos.name=\"isothermal\"' --out " + quote(dir() / "iso"));
+  EXPECT_EQ(isothermal.status, 2) << isothermal.err;
+  EXPECT_TRUE(contains(isothermal.err, "eos.name = \"ideal_gas\"")) << isothermal.err;
+  EXPECT_FALSE(fs::exists(dir() / "iso"));
+  const Result individual = run(
+      pe + " --set 'integrator.leapfrog.time_steps=\"individual\"' --out " + quote(dir() / "ind"));
+  EXPECT_NE(individual.status, 0) << individual.err;
+  EXPECT_TRUE(contains(individual.err, "integrator.leapfrog.time_steps = \"global\""))
+      << individual.err;
+  const Result unknown = run("run sod --dry-run --set 'density.formulation=\"pressure\"'");
+  EXPECT_EQ(unknown.status, 2);
+  EXPECT_TRUE(contains(unknown.err, "pressure_energy")) << unknown.err;
+  const Result fine = run(pe + " --quiet --out " + quote(dir() / "pe"));
+  EXPECT_EQ(fine.status, 0) << fine.err;
+}
+
 // A bad scene (or bad override) exits 2 with the error on stderr, before
 // anything is written: an existing folder stays byte-identical, a missing one
 // is not created.

@@ -27,13 +27,16 @@ RunResult run_sod(const std::vector<std::string>& overrides, const std::string& 
   return run_in(named_scene("sod", all), out.path());
 }
 
-TEST(SodRegression, OneDimensionalErrorIsBoundedAndConverges) {
-  const RunResult coarse = run_sod({"problem.resolution=200"}, "200");
-  const RunResult fine = run_sod({"problem.resolution=400"}, "400");
+// The same bounds hold for both formulations (density.formulation).
+void check_one_dimensional(const std::string& formulation) {
+  const std::string f = "density.formulation=\"" + formulation + "\"";
+  const RunResult coarse = run_sod({"problem.resolution=200", f}, "200_" + formulation);
+  const RunResult fine = run_sod({"problem.resolution=400", f}, "400_" + formulation);
   const double e200 = metric(coarse, "L1_density"), e400 = metric(fine, "L1_density");
-  std::cout << "[sod 1D] L1 density " << e200 << " (res 200), " << e400 << " (res 400)\n";
-  RecordProperty("L1_density_200", std::to_string(e200));
-  RecordProperty("L1_density_400", std::to_string(e400));
+  std::cout << "[sod 1D " << formulation << "] L1 density " << e200 << " (res 200), " << e400
+            << " (res 400)\n";
+  ::testing::Test::RecordProperty("L1_density_200_" + formulation, std::to_string(e200));
+  ::testing::Test::RecordProperty("L1_density_400_" + formulation, std::to_string(e400));
   EXPECT_LT(e200, 0.0135);
   EXPECT_LT(e400, 0.0075);
   EXPECT_LT(e400, 0.75 * e200);
@@ -42,6 +45,14 @@ TEST(SodRegression, OneDimensionalErrorIsBoundedAndConverges) {
     EXPECT_LT(r->energy_error, 1e-3);
     EXPECT_LT(r->momentum_error, 1e-12);
   }
+}
+
+TEST(SodRegression, OneDimensionalErrorIsBoundedAndConverges) {
+  check_one_dimensional("density_energy");
+}
+
+TEST(SodRegression, OneDimensionalPressureEnergyErrorIsBoundedAndConverges) {
+  check_one_dimensional("pressure_energy");
 }
 
 // Multi-D tubes: the states on each side of every wave, not only a norm. A
@@ -64,21 +75,23 @@ TEST(SodRegression, OneDimensionalErrorIsBoundedAndConverges) {
 // shock within 3% at both resolutions, and the largest of those errors must
 // shrink when the resolution doubles, as must the contact's jump and L1 (by
 // a quarter, as in 1D).
-void check_multi_d_tube(int dimension, int coarse_resolution, const std::string& lattice = "bcc") {
+void check_multi_d_tube(int dimension, int coarse_resolution, const std::string& lattice = "bcc",
+                        const std::string& formulation = "density_energy") {
   const std::string d = "problem.dimension=" + std::to_string(dimension);
+  const std::string f = "density.formulation=\"" + formulation + "\"";
   double previous_worst = 1.0, previous_l1 = 1.0, previous_jump = 1.0;
   for (int resolution : {coarse_resolution, 2 * coarse_resolution}) {
-    const std::string tag =
-        std::to_string(dimension) + "d_" + std::to_string(resolution) + "_" + lattice;
+    const std::string tag = std::to_string(dimension) + "d_" + std::to_string(resolution) + "_" +
+                            lattice + "_" + formulation;
     const RunResult r = run_sod({d, "problem.resolution=" + std::to_string(resolution),
-                                 "problem.lattice=\"" + lattice + "\""},
+                                 "problem.lattice=\"" + lattice + "\"", f},
                                 tag);
     const double jump = metric(r, "contact_pressure_jump");
     const double l1 = metric(r, "L1_density");
     double worst = 0.0;
-    std::cout << "[sod " << dimension << "D " << lattice << " res " << resolution << ", "
-              << r.particles << " particles] L1 density " << l1 << ", contact pressure jump "
-              << jump;
+    std::cout << "[sod " << dimension << "D " << lattice << " " << formulation << " res "
+              << resolution << ", " << r.particles << " particles] L1 density " << l1
+              << ", contact pressure jump " << jump;
     for (const char* name :
          {"star_left_pressure_error", "star_left_density_error", "star_right_pressure_error",
           "star_right_density_error", "right_pressure_error", "right_density_error"}) {
@@ -102,6 +115,12 @@ void check_multi_d_tube(int dimension, int coarse_resolution, const std::string&
 
 TEST(SodRegression, TwoDimensionalTubeHasTheExactStarStates) {
   check_multi_d_tube(2, 384);
+}
+
+// Pressure-energy SPH (density.formulation) is built to keep the pressure
+// continuous across the contact: the same bounds as the density-energy tube.
+TEST(SodRegression, TwoDimensionalPressureEnergyTubeHasTheExactStarStates) {
+  check_multi_d_tube(2, 384, "bcc", "pressure_energy");
 }
 
 // 192 and 384, not lower: at 96 and 192 the cubic spline's jump still fell

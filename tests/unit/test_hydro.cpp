@@ -52,11 +52,18 @@ EffectSettings all_pair_effects(bool balsara, bool switch_on) {
   return e;
 }
 
+DensitySettings with_formulation(Formulation f) {
+  DensitySettings s;
+  s.formulation = f;
+  return s;
+}
+
 template <int D>
-void check_conservation(int per_axis, const EffectSettings& effects) {
+void check_conservation(int per_axis, const EffectSettings& effects,
+                        Formulation formulation = Formulation::density_energy) {
   Domain<D> domain;
   Particles<D> p = disordered_gas<D>(per_axis, domain, 7 + D);
-  RightHandSide<D> rhs(domain, Kernel::from_name("cubic_spline", D), DensitySettings{},
+  RightHandSide<D> rhs(domain, Kernel::from_name("cubic_spline", D), with_formulation(formulation),
                        EquationOfState{}, effects);
   rhs.evaluate(p);
   Vec<D> momentum_rate = Vec<D>::Zero();
@@ -88,6 +95,77 @@ TEST(HydroConservation, WithBalsaraAndSwitch) {
 TEST(HydroConservation, PressureOnly) {
   check_conservation<1>(64, EffectSettings{});
   check_conservation<3>(8, EffectSettings{});
+}
+
+TEST(HydroConservation, PressureEnergyFormulation) {
+  for (const EffectSettings& e : {EffectSettings{}, all_pair_effects(false, false)}) {
+    check_conservation<1>(64, e, Formulation::pressure_energy);
+    check_conservation<2>(16, e, Formulation::pressure_energy);
+    check_conservation<3>(8, e, Formulation::pressure_energy);
+  }
+}
+
+// With u the same everywhere, P̄ = (γ-1) u ρ exactly and the grad-h factor
+// f_ij = 1 - G_i/q_j reduces to 1/Ω_i (G_i = q (Ω_i - 1)/Ω_i), so the
+// pressure-energy force is the density-energy one: a check of P̄, of G's
+// sign and size, and of how the force loop uses them. On disordered
+// particles with unequal masses and a random velocity, so that nothing
+// cancels by symmetry.
+template <int D>
+void check_pressure_energy_matches_at_uniform_u(int per_axis) {
+  Domain<D> domain;
+  Particles<D> p = disordered_gas<D>(per_axis, domain, 3 + D);
+  p.internal_energy.setConstant(1.3);
+  Particles<D> q = p;
+  const EquationOfState eos;
+  RightHandSide<D> de(domain, Kernel::from_name("cubic_spline", D),
+                      with_formulation(Formulation::density_energy), eos, EffectSettings{});
+  RightHandSide<D> pe(domain, Kernel::from_name("cubic_spline", D),
+                      with_formulation(Formulation::pressure_energy), eos, EffectSettings{});
+  de.evaluate(p);
+  pe.evaluate(q);
+  // Sums of about 60 terms of the size of the largest: a few ulps each.
+  const double a_scale = p.acceleration.cwiseAbs().maxCoeff();
+  const double du_scale = p.du_dt.cwiseAbs().maxCoeff();
+  ASSERT_GT(a_scale, 0.0);
+  ASSERT_GT(du_scale, 0.0);
+  EXPECT_LT((q.pressure - p.pressure).cwiseAbs().maxCoeff(), 1e-13 * p.pressure.maxCoeff()) << D;
+  EXPECT_LT((q.acceleration - p.acceleration).cwiseAbs().maxCoeff(), 1e-11 * a_scale) << D << "D";
+  EXPECT_LT((q.du_dt - p.du_dt).cwiseAbs().maxCoeff(), 1e-11 * du_scale) << D << "D";
+}
+
+TEST(HydroPressureEnergy, EqualsDensityEnergyWhereUIsUniform) {
+  check_pressure_energy_matches_at_uniform_u<1>(64);
+  check_pressure_energy_matches_at_uniform_u<2>(16);
+  check_pressure_energy_matches_at_uniform_u<3>(8);
+}
+
+// Where u varies the two differ: P̄ is the kernel sum of (γ-1) m u, not
+// (γ-1) ρ u. The same particles, u of disordered_gas.
+TEST(HydroPressureEnergy, PressureIsTheKernelSumOfTheEnergies) {
+  Domain<1> domain;
+  Particles<1> p = disordered_gas<1>(64, domain, 5);
+  const Kernel kernel = Kernel::from_name("cubic_spline", 1);
+  RightHandSide<1> pe(domain, kernel, with_formulation(Formulation::pressure_energy),
+                      EquationOfState{}, EffectSettings{});
+  pe.evaluate(p);
+  const double gm1 = EquationOfState{}.gamma - 1.0;
+  double worst = 0.0, differs = 0.0;
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    double sum = 0.0;  // direct sum over every particle and its periodic images
+    for (Eigen::Index j = 0; j < p.size(); ++j)
+      for (int image = -1; image <= 1; ++image) {
+        const double r = std::abs(p.position(0, i) - p.position(0, j) - image);
+        sum += gm1 * p.mass[j] * p.internal_energy[j] * kernel.W(r, p.smoothing_length[i]);
+      }
+    worst = std::max(worst, std::abs(p.pressure[i] - sum) / sum);
+    differs = std::max(differs,
+                       std::abs(p.pressure[i] - gm1 * p.density[i] * p.internal_energy[i]) / sum);
+  }
+  EXPECT_LT(worst, 1e-13);
+  // u varies by ±50% between neighbours, so P̄ must differ from (γ-1) ρ u
+  // by far more than round-off.
+  EXPECT_GT(differs, 1e-2);
 }
 
 // A uniform periodic lattice at rest feels no force and stays at rest.
