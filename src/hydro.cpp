@@ -213,9 +213,9 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   }
 }
 
-// ∇·v, |∇×v| and, when asked, Σ m F v_ij dxᵀ (for the shear S) and ∇²u,
-// summed in fixed lanes over NeighbourBatch geometry.
-template <int D, bool Limiter, bool Laplacian>
+// ∇·v, |∇×v| (when `Velocity`) and, when asked, Σ m F v_ij dxᵀ (for the
+// shear S) and ∇²u, summed in fixed lanes over NeighbourBatch geometry.
+template <int D, bool Velocity, bool Limiter, bool Laplacian>
 void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                    const NeighbourList& list, const ActiveSet& rows, const ScalarArray& h_inv,
                    ScalarArray& shear_squared) {
@@ -241,11 +241,15 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
           const std::int32_t j = batch.j[s];  // padding: j = i, F = 0
           const double mF = p.mass[j] * (gi * batch.dwi[s] * batch.r_inv[s]);
           double v[3] = {0.0, 0.0, 0.0}, x[3] = {0.0, 0.0, 0.0};
-          for (int d = 0; d < D; ++d) {
-            v[d] = vi[d] - velocity[D * j + d];
-            x[d] = batch.dx[d][s];
+          if constexpr (Velocity) {
+            for (int d = 0; d < D; ++d) {
+              v[d] = vi[d] - velocity[D * j + d];
+              x[d] = batch.dx[d][s];
+            }
           }
-          if constexpr (Limiter) {
+          if constexpr (!Velocity) {
+            // ∇²u alone (the conductivity switch without a viscosity one).
+          } else if constexpr (Limiter) {
             // The whole matrix: ∇·v and ∇×v are its trace and antisymmetric
             // part (taken after the sums), so they add no accumulators.
             for (int a = 0; a < D; ++a)
@@ -265,7 +269,8 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
         }
       });
       const double norm = 1.0 / (p.omega[i] * p.density[i]);
-      if constexpr (Limiter) {
+      if constexpr (!Velocity) {
+      } else if constexpr (Limiter) {
         // ∂v_a/∂x_b = -norm Σ m F (v_ij)_a dx_b: its trace, the curl from
         // its antisymmetric part, and the traceless symmetric part S.
         Eigen::Matrix<double, D, D> V;
@@ -358,27 +363,38 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
                                 const ActiveSet* active, const std::function<void()>& after_sums) {
   const Eigen::Index n = p.size();
   const ActiveSet rows = active ? *active : ActiveSet::all(n);
-  p.velocity_divergence.resize(n);
-  p.velocity_curl.resize(n);
+  // ∇·v and ∇×v only when something reads them (the viscosity's limiters and
+  // switches, individual steps' density prediction): otherwise they are not
+  // computed, and a snapshot does not hold them.
+  const bool velocity = request.velocity_gradients || request.cullen_dehnen_limiter;
+  if (velocity) {
+    p.velocity_divergence.resize(n);
+    p.velocity_curl.resize(n);
+  } else {
+    p.velocity_divergence.resize(0);
+    p.velocity_curl.resize(0);
+  }
   ScalarArray shear_squared;
   if (request.cullen_dehnen_limiter) shear_squared.resize(n);
   if (request.energy_laplacian) p.energy_laplacian.resize(n);
   const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
   // One instantiation per choice of the optional sums: no branch in the lanes.
-  auto run = [&](auto limiter, auto laplacian) {
-    gradient_loop<D, decltype(limiter)::value, decltype(laplacian)::value>(
-        p, domain, kernel, list, rows, h_inv, shear_squared);
+  auto run = [&](auto velocity_sums, auto limiter, auto laplacian) {
+    gradient_loop<D, decltype(velocity_sums)::value, decltype(limiter)::value,
+                  decltype(laplacian)::value>(p, domain, kernel, list, rows, h_inv, shear_squared);
   };
   using Yes = std::true_type;
   using No = std::false_type;
-  if (request.cullen_dehnen_limiter && request.energy_laplacian)
-    run(Yes{}, Yes{});
+  if (!velocity)
+    run(No{}, No{}, Yes{});  // any() holds: the Laplacian is asked for
+  else if (request.cullen_dehnen_limiter && request.energy_laplacian)
+    run(Yes{}, Yes{}, Yes{});
   else if (request.cullen_dehnen_limiter)
-    run(Yes{}, No{});
+    run(Yes{}, Yes{}, No{});
   else if (request.energy_laplacian)
-    run(No{}, Yes{});
+    run(Yes{}, No{}, Yes{});
   else
-    run(No{}, No{});
+    run(Yes{}, No{}, No{});
   // A distributed run refreshes its halo's divergences here: the limiter
   // below reads the neighbours' signs.
   if (after_sums) after_sums();

@@ -260,6 +260,54 @@ TEST(HydroEffects, FieldsExistOnlyForEffectsThatNeedThem) {
   EXPECT_EQ(q.velocity_divergence.size(), q.size());
 }
 
+// The conductivity switch alone asks for ∇²u and nothing else: the gradient
+// pass then sums only that (no ∇·v, no ∇×v: those arrays stay empty), with
+// the same bits as when it sums everything, and both match Brookshaw's
+// ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) (dW/dr)(r, h_i)/r summed over every pair.
+template <int D>
+void check_laplacian_alone(int per_axis) {
+  Domain<D> domain;
+  Particles<D> p = disordered_gas<D>(per_axis, domain, 17 + D);
+  const Kernel kernel = Kernel::from_name("cubic_spline", D);
+  RightHandSide<D> rhs(domain, kernel, DensitySettings{}, EquationOfState{}, EffectSettings{});
+  rhs.evaluate(p);  // h, ρ and the pair rows
+  GradientRequest alone, everything;
+  alone.energy_laplacian = true;
+  everything = alone;
+  everything.velocity_gradients = everything.cullen_dehnen_limiter = true;
+  Particles<D> q = p;
+  compute_velocity_gradients(p, domain, kernel, rhs.neighbours(), alone);
+  compute_velocity_gradients(q, domain, kernel, rhs.neighbours(), everything);
+  EXPECT_EQ(p.velocity_divergence.size(), 0) << D << "D";
+  EXPECT_EQ(p.velocity_curl.size(), 0) << D << "D";
+  EXPECT_EQ(q.velocity_divergence.size(), q.size()) << D << "D";
+  ASSERT_EQ(p.energy_laplacian.size(), p.size());
+  EXPECT_TRUE(p.energy_laplacian.matrix() == q.energy_laplacian.matrix()) << D << "D";
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    double sum = 0.0, scale = 0.0;
+    for (Eigen::Index j = 0; j < p.size(); ++j) {
+      if (j == i) continue;
+      const double r = domain.separation(p.position.col(i), p.position.col(j)).norm();
+      if (r >= kernel.support() * p.smoothing_length[i]) continue;
+      const double term = 2.0 * p.mass[j] / p.density[j] *
+                          (p.internal_energy[i] - p.internal_energy[j]) *
+                          kernel.dW_dr(r, p.smoothing_length[i]) / r;
+      sum += term;
+      scale += std::abs(term);
+    }
+    ASSERT_GT(scale, 0.0);
+    worst = std::max(worst, std::abs(p.energy_laplacian[i] - sum) / scale);
+  }
+  EXPECT_LT(worst, 1e-12) << D << "D";  // the same terms summed in another order
+}
+
+TEST(HydroEffects, LaplacianAloneIsSummedWithoutTheVelocityGradients) {
+  check_laplacian_alone<1>(64);
+  check_laplacian_alone<2>(16);
+  check_laplacian_alone<3>(8);
+}
+
 TEST(HydroEffects, ViscosityHeatsAConvergingFlowAndConductivityCoolsHotSpots) {
   // Two streams meeting: viscosity must turn kinetic energy into heat.
   Domain<1> domain;
