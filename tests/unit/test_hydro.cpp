@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <Eigen/Geometry>
+#include <optional>
 #include <random>
 
 #include "sph/hydro.hpp"
@@ -42,6 +43,21 @@ Particles<D> disordered_gas(int per_axis, Domain<D>& domain, unsigned seed) {
   }
   return p;
 }
+
+// A disordered gas after one evaluation (h, ρ and the pair rows), for the
+// tests that call the gradient pass themselves.
+template <int D>
+struct EvaluatedGas {
+  Domain<D> domain;
+  Particles<D> p;
+  Kernel kernel = Kernel::from_name("cubic_spline", D);
+  std::optional<RightHandSide<D>> rhs;
+  EvaluatedGas(int per_axis, unsigned seed) : p(disordered_gas<D>(per_axis, domain, seed)) {
+    rhs.emplace(domain, kernel, DensitySettings{}, EquationOfState{}, EffectSettings{});
+    rhs->evaluate(p);
+  }
+  const NeighbourList& rows() const { return rhs->neighbours(); }
+};
 
 EffectSettings all_pair_effects(bool balsara, bool switch_on) {
   EffectSettings e;
@@ -266,18 +282,17 @@ TEST(HydroEffects, FieldsExistOnlyForEffectsThatNeedThem) {
 // ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) (dW/dr)(r, h_i)/r summed over every pair.
 template <int D>
 void check_laplacian_alone(int per_axis) {
-  Domain<D> domain;
-  Particles<D> p = disordered_gas<D>(per_axis, domain, 17 + D);
-  const Kernel kernel = Kernel::from_name("cubic_spline", D);
-  RightHandSide<D> rhs(domain, kernel, DensitySettings{}, EquationOfState{}, EffectSettings{});
-  rhs.evaluate(p);  // h, ρ and the pair rows
+  EvaluatedGas<D> gas(per_axis, 17 + D);
+  const Domain<D>& domain = gas.domain;
+  const Kernel& kernel = gas.kernel;
+  Particles<D>& p = gas.p;
   GradientRequest alone, everything;
   alone.energy_laplacian = true;
   everything = alone;
   everything.velocity_gradients = everything.cullen_dehnen_limiter = true;
   Particles<D> q = p;
-  compute_velocity_gradients(p, domain, kernel, rhs.neighbours(), alone);
-  compute_velocity_gradients(q, domain, kernel, rhs.neighbours(), everything);
+  compute_velocity_gradients(p, domain, kernel, gas.rows(), alone);
+  compute_velocity_gradients(q, domain, kernel, gas.rows(), everything);
   EXPECT_EQ(p.velocity_divergence.size(), 0) << D << "D";
   EXPECT_EQ(p.velocity_curl.size(), 0) << D << "D";
   EXPECT_EQ(q.velocity_divergence.size(), q.size()) << D << "D";
@@ -460,18 +475,15 @@ TEST(HydroReference, PairLoopsMatchADirectSumOverAllPairs3D) {
 // is kept).
 template <int D>
 void check_limiter_path_gradients(int per_axis) {
-  Domain<D> domain;
-  Particles<D> p = disordered_gas<D>(per_axis, domain, 31 + D);
-  const Kernel kernel = Kernel::from_name("cubic_spline", D);
-  RightHandSide<D> rhs(domain, kernel, DensitySettings{}, EquationOfState{}, EffectSettings{});
-  rhs.evaluate(p);
+  EvaluatedGas<D> gas(per_axis, 31 + D);
+  const Particles<D>& p = gas.p;
   GradientRequest plain;
   plain.velocity_gradients = true;
   GradientRequest limited = plain;
   limited.cullen_dehnen_limiter = true;
   Particles<D> a = p, b = p;
-  compute_velocity_gradients(a, domain, kernel, rhs.neighbours(), plain);
-  compute_velocity_gradients(b, domain, kernel, rhs.neighbours(), limited);
+  compute_velocity_gradients(a, gas.domain, gas.kernel, gas.rows(), plain);
+  compute_velocity_gradients(b, gas.domain, gas.kernel, gas.rows(), limited);
   const double div_scale = a.velocity_divergence.cwiseAbs().maxCoeff();
   const double curl_scale = a.velocity_curl.cwiseAbs().maxCoeff();
   ASSERT_GT(div_scale, 0.0);
