@@ -126,8 +126,10 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
   // Per-particle factors computed once, not once per pair: 1/h and
   // P/(Ω ρ²) (the pair loop then has a single division, 1/r).
   const ScalarArray h_inv = p.smoothing_length.cwiseInverse();
-  const ScalarArray A =
-      p.pressure.cwiseQuotient(p.omega.cwiseProduct(p.density).cwiseProduct(p.density));
+  const ScalarArray A = PressureEnergy
+                            ? ScalarArray()
+                            : ScalarArray(p.pressure.cwiseQuotient(
+                                  p.omega.cwiseProduct(p.density).cwiseProduct(p.density)));
   const double* velocity = p.velocity.data();
   const double* B = pe.weight;  // pressure-energy: q_i / P̄_i and G_i
   const double* G = pe.h_term;
@@ -143,7 +145,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       // σ / h_i^(D+1): turns dw/dq into dW/dr (NeighbourBatch makes h_j's).
       const double gi = kernel.normalisation() * power<D + 1>(h_inv[i]);
       const double rhoi = p.density[i];
-      const double Ai = A[i];
+      const double Ai = PressureEnergy ? 0.0 : A[i];
       const double ci = p.sound_speed[i];
       const double ui = p.internal_energy[i];
       const double Pi = p.pressure[i];

@@ -108,6 +108,7 @@ SnapshotInfo snapshot_info(const Scene& scene, double time, std::int64_t step) {
   info.kernel_standard_deviation = kernel.standard_deviation();
   info.eta = scene.eta;
   info.gamma = scene.eos.gamma;
+  info.pressure_energy = scene.formulation == Formulation::pressure_energy;
   return info;
 }
 

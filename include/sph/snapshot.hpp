@@ -50,6 +50,9 @@ struct SnapshotInfo {
   double kernel_standard_deviation = 0.5;  // sigma / h per axis; SWIFT's h is 2 sigma
   double eta = 1.2;
   double gamma = 5.0 / 3.0;
+  // density.formulation = "pressure_energy": HydroScheme says so and the
+  // Pressures dataset holds the kernel sum P-bar.
+  bool pressure_energy = false;
   // E.g. integrator counters and wall time, in the order given.
   std::vector<std::pair<std::string, double>> run_summary;
 };

@@ -655,7 +655,9 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
     Hid g = f.create_group("HydroScheme");
     const hid_t h = g.get();
     const double gamma_swift = info.kernel_support / swift_h_per_h(info);
-    f.write_string(h, "HydroScheme", "Scheme", "Density-energy SPH with grad-h terms");
+    f.write_string(h, "HydroScheme", "Scheme",
+                   info.pressure_energy ? "Pressure-energy SPH with grad-h terms (Hopkins 2013)"
+                                        : "Density-energy SPH with grad-h terms");
     f.write_attribute(h, "HydroScheme", "Dimension", D);
     f.write_string(h, "HydroScheme", "Kernel function", info.kernel_name);
     f.write_attribute(h, "HydroScheme", "Kernel support factor H", info.kernel_support);
@@ -695,6 +697,10 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
     const auto rows = static_cast<hsize_t>(p.size());
     for (const Field<D>& field : field_table<D>()) {
       if (field.optional && particle_count(p, field.member) != p.size()) continue;
+      const bool smoothed_pressure = info.pressure_energy && std::string(field.name) == "Pressures";
+      const std::string description =
+          smoothed_pressure ? "Pressure-energy SPH's pressure, the kernel sum of (gamma - 1) m u"
+                            : field.description;
       std::visit(
           [&](auto member) {
             const auto& a = p.*member;
@@ -703,16 +709,16 @@ void write_contents(const File& f, const Particles<D>& p, const Domain<D>& domai
               Eigen::Matrix<double, 3, Eigen::Dynamic> full =
                   Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, a.cols());
               full.template topRows<D>() = a;
-              f.write_dataset(g.get(), "PartType0", field.name, full.data(), rows, 3,
-                              field.description, field.units);
+              f.write_dataset(g.get(), "PartType0", field.name, full.data(), rows, 3, description,
+                              field.units);
             } else if constexpr (std::is_same_v<Array, ScalarArray>) {
               const ScalarArray scaled =
                   field.reader_scale != nullptr ? ScalarArray(a * field.reader_scale(info)) : a;
-              f.write_dataset(g.get(), "PartType0", field.name, scaled.data(), rows, 1,
-                              field.description, field.units);
+              f.write_dataset(g.get(), "PartType0", field.name, scaled.data(), rows, 1, description,
+                              field.units);
             } else {
-              f.write_dataset(g.get(), "PartType0", field.name, a.data(), rows, 1,
-                              field.description, field.units);
+              f.write_dataset(g.get(), "PartType0", field.name, a.data(), rows, 1, description,
+                              field.units);
             }
           },
           field.member);

@@ -409,14 +409,21 @@ TEST_F(Cli, PressureEnergyRefusesWhatItCannotRun) {
   EXPECT_FALSE(fs::exists(dir() / "iso"));
   const Result individual = run(
       pe + " --set 'integrator.leapfrog.time_steps=\"individual\"' --out " + quote(dir() / "ind"));
-  EXPECT_NE(individual.status, 0) << individual.err;
+  EXPECT_EQ(individual.status, 2) << individual.err;
   EXPECT_TRUE(contains(individual.err, "integrator.leapfrog.time_steps = \"global\""))
       << individual.err;
+  EXPECT_FALSE(fs::exists(dir() / "ind"));
   const Result unknown = run("run sod --dry-run --set 'density.formulation=\"pressure\"'");
   EXPECT_EQ(unknown.status, 2);
   EXPECT_TRUE(contains(unknown.err, "pressure_energy")) << unknown.err;
   const Result fine = run(pe + " --quiet --out " + quote(dir() / "pe"));
-  EXPECT_EQ(fine.status, 0) << fine.err;
+  ASSERT_EQ(fine.status, 0) << fine.err;
+  // The snapshot says which scheme made it, and what its Pressures hold
+  // (HDF5 stores the strings as they are).
+  const std::string bytes = read_file(dir() / "pe" / "snapshot_0001.h5");
+  EXPECT_TRUE(contains(bytes, "Pressure-energy SPH with grad-h terms"));
+  EXPECT_TRUE(contains(bytes, "the kernel sum of (gamma - 1) m u"));
+  EXPECT_FALSE(contains(bytes, "Density-energy SPH"));
 }
 
 // A bad scene (or bad override) exits 2 with the error on stderr, before

@@ -150,6 +150,68 @@ void check_pressure_energy_matches_at_uniform_u(int per_axis) {
   EXPECT_LT((q.du_dt - p.du_dt).cwiseAbs().maxCoeff(), 1e-11 * du_scale) << D << "D";
 }
 
+// The pressure-energy pass against its equations summed directly over every
+// pair with the kernel's pointwise functions, where u varies (±50% between
+// neighbours), so that each q_j is paired with the right particle:
+// P̄_i and ∂P̄_i/∂h_i over all j (self included), G_i = h_i ∂P̄_i/∂h_i / (D ρ_i Ω_i),
+// then a_i and du_i/dt as in hydro.hpp. To 1e-12 of the sum of the
+// terms' magnitudes (the same terms in another order).
+template <int D>
+void check_pressure_energy_against_direct_sum(int per_axis) {
+  Domain<D> domain;
+  Particles<D> p = disordered_gas<D>(per_axis, domain, 41 + D);
+  const Kernel kernel = Kernel::from_name("cubic_spline", D);
+  const EquationOfState eos;
+  RightHandSide<D> rhs(domain, kernel, with_formulation(Formulation::pressure_energy), eos,
+                       EffectSettings{});
+  rhs.evaluate(p);
+  const Eigen::Index n = p.size();
+  const double gm1 = eos.gamma - 1.0, H = kernel.support();
+  const ScalarArray q = gm1 * p.internal_energy;
+  ScalarArray P_bar = ScalarArray::Zero(n), G = ScalarArray::Zero(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    double dP_dh = 0.0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double r = domain.separation(p.position.col(i), p.position.col(j)).norm();
+      P_bar[i] += p.mass[j] * q[j] * kernel.W(r, p.smoothing_length[i]);
+      dP_dh += p.mass[j] * q[j] * kernel.dW_dh(r, p.smoothing_length[i]);
+    }
+    G[i] = p.smoothing_length[i] * dP_dh / (D * p.density[i] * p.omega[i]);
+  }
+  double worst_P = 0.0, worst_a = 0.0, worst_du = 0.0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    Vec<D> a = Vec<D>::Zero(), a_scale = Vec<D>::Zero();
+    double du = 0.0, du_scale = 0.0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const Vec<D> dx = domain.separation(p.position.col(i), p.position.col(j));
+      const double r = dx.norm(), hi = p.smoothing_length[i], hj = p.smoothing_length[j];
+      if (r >= H * std::max(hi, hj)) continue;
+      const double Fi = kernel.dW_dr(r, hi) / r, Fj = kernel.dW_dr(r, hj) / r;
+      const double ti = q[i] / P_bar[i] * (q[j] - G[i]) * Fi;
+      const double tj = q[j] / P_bar[j] * (q[i] - G[j]) * Fj;
+      const Vec<D> term = -p.mass[j] * (ti + tj) * dx;
+      const double e = p.mass[j] * ti * (p.velocity.col(i) - p.velocity.col(j)).dot(dx);
+      a += term;
+      a_scale += term.cwiseAbs();
+      du += e;
+      du_scale += std::abs(e);
+    }
+    worst_P = std::max(worst_P, std::abs(p.pressure[i] - P_bar[i]) / P_bar[i]);
+    worst_a = std::max(worst_a, (p.acceleration.col(i) - a).norm() / a_scale.norm());
+    worst_du = std::max(worst_du, std::abs(p.du_dt[i] - du) / du_scale);
+  }
+  EXPECT_LT(worst_P, 1e-13) << D << "D";
+  EXPECT_LT(worst_a, 1e-12) << D << "D";
+  EXPECT_LT(worst_du, 1e-12) << D << "D";
+}
+
+TEST(HydroPressureEnergy, PairLoopMatchesADirectSumWhereUVaries) {
+  check_pressure_energy_against_direct_sum<1>(64);
+  check_pressure_energy_against_direct_sum<2>(16);
+  check_pressure_energy_against_direct_sum<3>(8);
+}
+
 TEST(HydroPressureEnergy, EqualsDensityEnergyWhereUIsUniform) {
   check_pressure_energy_matches_at_uniform_u<1>(64);
   check_pressure_energy_matches_at_uniform_u<2>(16);
