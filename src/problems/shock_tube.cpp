@@ -188,6 +188,7 @@ void add_plateau_metrics(Comparison& c, const analytic::RiemannSolver& exact, co
   edges.push_back(hi);
   const double u_star = exact.star_velocity();
   std::optional<double> star_left, star_right;
+  double star_from = lo, star_to = hi;  // where the two star plateaus' means start and end
   for (std::size_t k = 0; k + 1 < edges.size(); ++k) {
     const double a = edges[k], b = edges[k + 1];
     const analytic::GasState ea = exact.sample((a - x0) / time + 1e-12);
@@ -225,8 +226,14 @@ void add_plateau_metrics(Comparison& c, const analytic::RiemannSolver& exact, co
     std::string name = xi_mid < u_star ? "left" : "right";
     if (touches_contact_right) name = "star_left";
     if (touches_contact_left) name = "star_right";
-    if (name == "star_left") star_left = pressure;
-    if (name == "star_right") star_right = pressure;
+    if (name == "star_left") {
+      star_left = pressure;
+      star_from = from;
+    }
+    if (name == "star_right") {
+      star_right = pressure;
+      star_to = to;
+    }
     std::ostringstream where;
     where << " over " << n << " particles in " << from << " <= x <= " << to;
     c.metrics.push_back({name + "_density_error", rho / ea.density - 1.0,
@@ -235,11 +242,31 @@ void add_plateau_metrics(Comparison& c, const analytic::RiemannSolver& exact, co
         {name + "_pressure_error", pressure / ea.pressure - 1.0,
          "(mean pressure - exact) / exact in the " + name + " state" + where.str()});
   }
-  if (star_left && star_right)
-    c.metrics.push_back({"contact_pressure_jump",
-                         (*star_right - *star_left) / exact.star_pressure(),
-                         "(mean P right of the contact - left of it) / exact p*: 0 when the "
-                         "pressure is continuous, as it must be"});
+  if (!(star_left && star_right)) return;
+  const double p_star = exact.star_pressure();
+  c.metrics.push_back({"contact_pressure_jump", (*star_right - *star_left) / p_star,
+                       "(mean P right of the contact - left of it) / exact p*: 0 when the "
+                       "pressure is continuous, as it must be"});
+  // The largest deviation from p* from the start of the left star plateau's
+  // mean to the end of the right one's (their central halves, a support
+  // from the waves), the contact between them included: the pressure blip
+  // a plot shows where ρ and u jump, which the plateau means average away.
+  // An L∞ error at a discontinuity, so it falls with resolution only slowly.
+  double peak = 0.0;
+  long n = 0;
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    const double x = p.position(0, i);
+    if (x < star_from || x > star_to) continue;
+    peak = std::max(peak, std::abs(p.pressure[i] - p_star) / p_star);
+    ++n;
+  }
+  if (n == 0) return;
+  std::ostringstream where;
+  where << " over " << n << " particles in " << star_from << " <= x <= " << star_to;
+  c.metrics.push_back({"star_pressure_peak_error", peak,
+                       "largest |P - p*| / p* from the left star plateau to the right one, the "
+                       "contact between them included" +
+                           where.str()});
 }
 
 struct ShockTube {
