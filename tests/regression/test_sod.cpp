@@ -88,13 +88,14 @@ TEST(SodRegression, OneDimensionalPressureEnergyConvergesWithAFlatterContact) {
 // continuous across the contact to 2% (a third of the 2D defect, a twentieth
 // of the 3D one), each star state and the undisturbed state ahead of the
 // shock within 3% at both resolutions, and the largest of those errors must
-// shrink when the resolution doubles, as must the contact's jump and L1 (by
-// a quarter, as in 1D).
+// shrink when the resolution doubles, as must the contact's jump, the
+// largest pressure deviation across it (star_pressure_peak_error: 2D bcc
+// 3.4% then 2.8%, 3D 3.5% then 2.7%) and L1 (by a quarter, as in 1D).
 void check_multi_d_tube(int dimension, int coarse_resolution, const std::string& lattice = "bcc",
                         const std::string& formulation = "density_energy") {
   const std::string d = "problem.dimension=" + std::to_string(dimension);
   const std::string f = "density.formulation=\"" + formulation + "\"";
-  double previous_worst = 1.0, previous_l1 = 1.0, previous_jump = 1.0;
+  double previous_worst = 1.0, previous_l1 = 1.0, previous_jump = 1.0, previous_peak = 1.0;
   for (int resolution : {coarse_resolution, 2 * coarse_resolution}) {
     const std::string tag = std::to_string(dimension) + "d_" + std::to_string(resolution) + "_" +
                             lattice + "_" + formulation;
@@ -103,6 +104,7 @@ void check_multi_d_tube(int dimension, int coarse_resolution, const std::string&
                                 tag);
     const double jump = metric(r, "contact_pressure_jump");
     const double l1 = metric(r, "L1_density");
+    const double peak = metric(r, "star_pressure_peak_error");
     double worst = 0.0;
     std::cout << "[sod " << dimension << "D " << lattice << " " << formulation << " res "
               << resolution << ", " << r.particles << " particles] L1 density " << l1
@@ -115,8 +117,9 @@ void check_multi_d_tube(int dimension, int coarse_resolution, const std::string&
       EXPECT_LT(std::abs(e), 0.03) << name << " at resolution " << resolution;
       worst = std::max(worst, std::abs(e));  // a missing (NaN) metric fails above
     }
-    std::cout << "\n";
+    std::cout << ", star_pressure_peak_error " << peak << "\n";
     EXPECT_LT(std::abs(jump), 0.02) << "at resolution " << resolution;
+    EXPECT_LT(peak, previous_peak) << "at resolution " << resolution;
     EXPECT_LT(std::abs(jump), previous_jump) << "at resolution " << resolution;
     EXPECT_LT(worst, previous_worst) << "at resolution " << resolution;
     EXPECT_LT(l1, 0.75 * previous_l1) << "at resolution " << resolution;
@@ -125,6 +128,7 @@ void check_multi_d_tube(int dimension, int coarse_resolution, const std::string&
     previous_worst = worst;
     previous_l1 = l1;
     previous_jump = std::abs(jump);
+    previous_peak = peak;
   }
 }
 
