@@ -47,17 +47,26 @@ TEST(Restart, WithTheSwitchesAndAdaptiveSteps) {
                                        "output.every=0.03"};
     overrides.insert(overrides.end(), chosen.begin(), chosen.end());
     const Scene scene = named_scene("sod", overrides);
-    TempFolder whole("restart_switch_whole"), part("restart_switch_part");
-    const RunResult uninterrupted = run_in(scene, whole.path());
-    const RunResult resumed = run_in(scene, part.path(), uninterrupted.snapshots[1]);
-    const Snapshot<1> a = read_snapshot<1>(uninterrupted.snapshots.back());
-    const Snapshot<1> b = read_snapshot<1>(resumed.snapshots.back());
+    const auto [a, b] = uninterrupted_and_resumed<1>(scene, "restart_switch");
     EXPECT_TRUE(a.particles.position == b.particles.position) << chosen[0];
     EXPECT_TRUE(a.particles.internal_energy == b.particles.internal_energy) << chosen[0];
     EXPECT_TRUE(a.particles.alpha == b.particles.alpha) << chosen[0];
     EXPECT_EQ(a.particles.alpha.size(), a.particles.size());
     EXPECT_TRUE(a.particles.alpha_u == b.particles.alpha_u) << chosen[0];
   }
+}
+
+// Pressure-energy SPH keeps no state of its own (P̄ is a kernel sum of the
+// particles' u), so a continuation from its snapshot is bit for bit too.
+TEST(Restart, PressureEnergyContinuesBitForBit) {
+  const Scene scene =
+      named_scene("sod", {"problem.resolution=200", "time.end=0.06", "output.every=0.03",
+                          "density.formulation=\"pressure_energy\""});
+  const auto [a, b] = uninterrupted_and_resumed<1>(scene, "restart_pe");
+  EXPECT_TRUE(a.particles.position == b.particles.position);
+  EXPECT_TRUE(a.particles.velocity == b.particles.velocity);
+  EXPECT_TRUE(a.particles.internal_energy == b.particles.internal_energy);
+  EXPECT_TRUE(a.particles.pressure == b.particles.pressure);
 }
 
 TEST(Restart, RefusesASnapshotOfAnotherDimension) {

@@ -8,6 +8,7 @@
 
 #include "sph/scene.hpp"
 #include "sph/simulation.hpp"
+#include "sph/snapshot.hpp"
 
 namespace sph::testing_support {
 
@@ -37,6 +38,20 @@ inline RunResult run_in(const Scene& scene, const std::filesystem::path& out,
   options.quiet = true;
   options.restart = restart;
   return run_scene(scene, options);
+}
+
+// The last snapshot of a run to its end, and of the same run continued from
+// its snapshot number `from` (in folders named after `tag`): for the tests
+// that a continuation ends bit for bit where the run does.
+template <int D>
+std::pair<Snapshot<D>, Snapshot<D>> uninterrupted_and_resumed(const Scene& scene,
+                                                              const std::string& tag,
+                                                              std::size_t from = 1) {
+  TempFolder whole(tag + "_whole"), part(tag + "_part");
+  const RunResult uninterrupted = run_in(scene, whole.path());
+  const RunResult resumed = run_in(scene, part.path(), uninterrupted.snapshots.at(from));
+  return {read_snapshot<D>(uninterrupted.snapshots.back()),
+          read_snapshot<D>(resumed.snapshots.back())};
 }
 
 // A named metric of a comparison, NaN if it has none (every bound then fails).
