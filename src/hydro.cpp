@@ -249,14 +249,14 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
               x[d] = batch.dx[d][s];
             }
           }
-          if constexpr (!Velocity) {
-            // ∇²u alone (the conductivity switch without a viscosity one).
-          } else if constexpr (Limiter) {
+          // Without `Velocity`: ∇²u alone (the conductivity switch without a
+          // viscosity one).
+          if constexpr (Velocity && Limiter) {
             // The whole matrix: ∇·v and ∇×v are its trace and antisymmetric
             // part (taken after the sums), so they add no accumulators.
             for (int a = 0; a < D; ++a)
               for (int b = 0; b < D; ++b) gradient[a * D + b][l] += mF * v[a] * x[b];
-          } else {
+          } else if constexpr (Velocity) {
             double vdotr = 0.0;
             for (int d = 0; d < D; ++d) vdotr += v[d] * x[d];
             div[l] += mF * vdotr;
@@ -271,8 +271,7 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
         }
       });
       const double norm = 1.0 / (p.omega[i] * p.density[i]);
-      if constexpr (!Velocity) {
-      } else if constexpr (Limiter) {
+      if constexpr (Velocity && Limiter) {
         // ∂v_a/∂x_b = -norm Σ m F (v_ij)_a dx_b: its trace, the curl from
         // its antisymmetric part, and the traceless symmetric part S.
         Eigen::Matrix<double, D, D> V;
@@ -287,7 +286,7 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
         Eigen::Matrix<double, D, D> S = 0.5 * (V + V.transpose());
         S.diagonal().array() -= V.trace() / D;
         shear_squared[i] = S.squaredNorm();
-      } else {
+      } else if constexpr (Velocity) {
         p.velocity_divergence[i] = -norm * sum_lanes(div);
         const Eigen::Vector3d c(sum_lanes(curl[0]), sum_lanes(curl[1]), sum_lanes(curl[2]));
         p.velocity_curl[i] = norm * c.norm();
@@ -387,16 +386,18 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
   };
   using Yes = std::true_type;
   using No = std::false_type;
+  auto with_laplacian = [&](auto velocity_sums, auto limiter) {
+    if (request.energy_laplacian)
+      run(velocity_sums, limiter, Yes{});
+    else
+      run(velocity_sums, limiter, No{});
+  };
   if (!velocity)
     run(No{}, No{}, Yes{});  // any() holds: the Laplacian is asked for
-  else if (request.cullen_dehnen_limiter && request.energy_laplacian)
-    run(Yes{}, Yes{}, Yes{});
   else if (request.cullen_dehnen_limiter)
-    run(Yes{}, Yes{}, No{});
-  else if (request.energy_laplacian)
-    run(Yes{}, No{}, Yes{});
+    with_laplacian(Yes{}, Yes{});
   else
-    run(Yes{}, No{}, No{});
+    with_laplacian(Yes{}, No{});
   // A distributed run refreshes its halo's divergences here: the limiter
   // below reads the neighbours' signs.
   if (after_sums) after_sums();

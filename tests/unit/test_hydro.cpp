@@ -178,7 +178,7 @@ void check_pressure_energy_against_direct_sum(int per_axis) {
     }
     G[i] = p.smoothing_length[i] * dP_dh / (D * p.density[i] * p.omega[i]);
   }
-  double worst_P = 0.0, worst_a = 0.0, worst_du = 0.0;
+  double worst_P = 0.0, worst_a = 0.0, worst_du = 0.0, differs = 0.0;
   for (Eigen::Index i = 0; i < n; ++i) {
     Vec<D> a = Vec<D>::Zero(), a_scale = Vec<D>::Zero();
     double du = 0.0, du_scale = 0.0;
@@ -198,10 +198,14 @@ void check_pressure_energy_against_direct_sum(int per_axis) {
       du_scale += std::abs(e);
     }
     worst_P = std::max(worst_P, std::abs(p.pressure[i] - P_bar[i]) / P_bar[i]);
+    differs = std::max(differs, std::abs(P_bar[i] - p.density[i] * q[i]) / P_bar[i]);
     worst_a = std::max(worst_a, (p.acceleration.col(i) - a).norm() / a_scale.norm());
     worst_du = std::max(worst_du, std::abs(p.du_dt[i] - du) / du_scale);
   }
   EXPECT_LT(worst_P, 1e-13) << D << "D";
+  // u varies by ±50% between neighbours, so P̄ must differ from (γ-1) ρ u
+  // by far more than round-off: this is not density-energy in disguise.
+  EXPECT_GT(differs, 1e-2) << D << "D";
   EXPECT_LT(worst_a, 1e-12) << D << "D";
   EXPECT_LT(worst_du, 1e-12) << D << "D";
 }
@@ -216,34 +220,6 @@ TEST(HydroPressureEnergy, EqualsDensityEnergyWhereUIsUniform) {
   check_pressure_energy_matches_at_uniform_u<1>(64);
   check_pressure_energy_matches_at_uniform_u<2>(16);
   check_pressure_energy_matches_at_uniform_u<3>(8);
-}
-
-// Where u varies the two differ: P̄ is the kernel sum of (γ-1) m u, not
-// (γ-1) ρ u. The same particles, u of disordered_gas.
-TEST(HydroPressureEnergy, PressureIsTheKernelSumOfTheEnergies) {
-  Domain<1> domain;
-  Particles<1> p = disordered_gas<1>(64, domain, 5);
-  const Kernel kernel = Kernel::from_name("cubic_spline", 1);
-  RightHandSide<1> pe(domain, kernel, with_formulation(Formulation::pressure_energy),
-                      EquationOfState{}, EffectSettings{});
-  pe.evaluate(p);
-  const double gm1 = EquationOfState{}.gamma - 1.0;
-  double worst = 0.0, differs = 0.0;
-  for (Eigen::Index i = 0; i < p.size(); ++i) {
-    double sum = 0.0;  // direct sum over every particle and its periodic images
-    for (Eigen::Index j = 0; j < p.size(); ++j)
-      for (int image = -1; image <= 1; ++image) {
-        const double r = std::abs(p.position(0, i) - p.position(0, j) - image);
-        sum += gm1 * p.mass[j] * p.internal_energy[j] * kernel.W(r, p.smoothing_length[i]);
-      }
-    worst = std::max(worst, std::abs(p.pressure[i] - sum) / sum);
-    differs = std::max(differs,
-                       std::abs(p.pressure[i] - gm1 * p.density[i] * p.internal_energy[i]) / sum);
-  }
-  EXPECT_LT(worst, 1e-13);
-  // u varies by ±50% between neighbours, so P̄ must differ from (γ-1) ρ u
-  // by far more than round-off.
-  EXPECT_GT(differs, 1e-2);
 }
 
 // A uniform periodic lattice at rest feels no force and stays at rest.
