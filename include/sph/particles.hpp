@@ -4,6 +4,9 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <type_traits>
+#include <vector>
 
 #include "sph/types.hpp"
 
@@ -78,6 +81,26 @@ struct Particles {
                                                            "alpha_u",
                                                            "energy_laplacian",
                                                            "time_bin"};
+
+  // Reorders every allocated field: new row r is old row order[r].
+  void reorder(const std::vector<std::int32_t>& order) {
+    const auto n = static_cast<Eigen::Index>(order.size());
+    for_each_field([&](auto& field) {
+      if (field.size() == 0) return;
+      using Field = std::decay_t<decltype(field)>;
+      Field sorted;
+      if constexpr (Field::ColsAtCompileTime == 1) {
+        // One value per particle. (Field(rows, n) would be a vector of rows * n
+        // values: for a million particles, terabytes.)
+        sorted.resize(n);
+        for (Eigen::Index r = 0; r < n; ++r) sorted[r] = field[order[r]];
+      } else {  // a column per particle
+        sorted.resize(field.rows(), n);
+        for (Eigen::Index r = 0; r < n; ++r) sorted.col(r) = field.col(order[r]);
+      }
+      field = std::move(sorted);
+    });
+  }
 
   void resize(Eigen::Index n) {
     position.setZero(D, n);

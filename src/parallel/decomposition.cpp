@@ -164,23 +164,6 @@ struct HaloTooNarrow {
   double needed;
 };
 
-// Reorders every field by `order` (new row r = old row order[r]).
-template <int D>
-void reorder(Particles<D>& p, const std::vector<std::int32_t>& order) {
-  p.for_each_field([&](auto& field) {
-    using Field = std::decay_t<decltype(field)>;
-    if (field.size() == 0) return;
-    Field sorted(field.rows(), static_cast<Eigen::Index>(order.size()));
-    if constexpr (words_of<Field>() == 1) {
-      sorted.resize(static_cast<Eigen::Index>(order.size()));
-      for (std::size_t r = 0; r < order.size(); ++r) sorted[r] = field[order[r]];
-    } else {
-      for (std::size_t r = 0; r < order.size(); ++r) sorted.col(r) = field.col(order[r]);
-    }
-    field = std::move(sorted);
-  });
-}
-
 template <int D>
 void sort_by_id(Particles<D>& p) {
   std::vector<std::int32_t> order(static_cast<std::size_t>(p.size()));
@@ -190,7 +173,7 @@ void sort_by_id(Particles<D>& p) {
     return;
   std::sort(order.begin(), order.end(),
             [&](std::int32_t a, std::int32_t b) { return p.id[a] < p.id[b]; });
-  reorder(p, order);
+  p.reorder(order);
 }
 
 // Appends to p the particles of the messages in `received` (each message: the
@@ -314,7 +297,7 @@ void Decomposition<D>::migrate(Particles<D>& owned) {
     traffic_.bytes_sent += 8 * static_cast<std::int64_t>(message.size());
   std::vector<int> counts;
   const std::vector<double> received = comm_.exchange(to, counts);
-  if (keep.size() != static_cast<std::size_t>(owned.size())) reorder(owned, keep);
+  if (keep.size() != static_cast<std::size_t>(owned.size())) owned.reorder(keep);
   append_received(owned, received, counts);
   sort_by_id(owned);
   work_.assign(static_cast<std::size_t>(owned.size()), 0.0);  // summed by the evaluations
