@@ -36,17 +36,20 @@ double radial_velocity(const Domain<D>& domain, const Particles<D>& p, Eigen::In
 }
 
 // Shells [k w, (k+1) w) for r < r_max, of value(i, r_i) over the particles.
+// With an `edge` in (0, w], the shells are shifted by edge - w, so that
+// edge + k w are shell boundaries: the innermost is [0, edge).
 template <int D, class Value>
 Bins bin_values(const Domain<D>& domain, const Particles<D>& p, const Vec<D>& centre, double width,
-                double r_max, Value&& value) {
+                double r_max, Value&& value, double edge = 0.0) {
   Bins bins;
   bins.width = width;
-  const auto n = static_cast<std::size_t>(std::ceil(r_max / width));
+  const double shift = edge > 0.0 ? width - edge : 0.0;  // r + shift: shells from 0
+  const auto n = static_cast<std::size_t>(std::ceil((r_max + shift) / width));
   bins.sum.assign(n, 0.0);
   bins.count.assign(n, 0);
   for (Eigen::Index i = 0; i < p.size(); ++i) {
     const double r = radius(domain, p, i, centre);
-    const auto b = static_cast<std::size_t>(r / width);
+    const auto b = static_cast<std::size_t>((r + shift) / width);
     if (r >= r_max || b >= n) continue;
     bins.sum[b] += value(i, r);
     ++bins.count[b];

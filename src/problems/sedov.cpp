@@ -16,10 +16,11 @@
 // relative to SedovTaylor::shock_radius; (ii) the peak of the binned density
 // relative to the exact post-shock density; (iii) the particle-weighted L1
 // of the binned density against the exact profile at the shell centres, for
-// r < 1.2 R; and (iv) the same L1 against the exact density binned at the
-// particles' own radii, which scores the shell that straddles R against the
-// mix of shocked and ambient gas it holds rather than against its centre's
-// value alone (1.0 when the centre lies just outside R).
+// r < 1.2 R; (iv) the L1 of the shells' sums against the exact density
+// summed at the same particles' radii, in shells shifted so that R is an
+// edge: the centre-value L1 scores the shell that straddles R against its
+// centre's value alone (1.0 when the centre lies just outside R), and
+// depends on where that shell's edges fall; and (v) the same for r < R.
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -159,21 +160,37 @@ struct Sedov {
     const double r_max = 1.2 * R;
     Comparison c;
     const double nan = std::nan("");
-    double R_sph = nan, r_peak = nan, rho_peak = nan, l1 = nan, scale = nan, l1_binned = nan;
+    double R_sph = nan, r_peak = nan, rho_peak = nan, l1 = nan, scale = nan, l1_binned = nan,
+           l1_inside = nan;
     long particles = 0;
     if (R > 0.0) {
       const double width = 0.5 / s.resolution;
       const radial::Bins bins = radial::bin_density(domain, p, centre, width, r_max);
-      // The exact density at the particles' radii, in the same shells.
-      const radial::Bins exact_bins =
-          radial::bin_values(domain, p, centre, width, r_max,
-                             [&](Eigen::Index, double r) { return sedov.sample(r, time).density; });
-      double binned_err = 0.0, binned_sum = 0.0;
-      for (std::size_t b = 0; b < bins.count.size(); ++b) {
-        binned_err += std::abs(bins.sum[b] - exact_bins.sum[b]);
-        binned_sum += exact_bins.sum[b];
-      }
-      if (binned_sum > 0.0) l1_binned = binned_err / binned_sum;
+      // Against the exact density at the same particles' radii, in shells
+      // with R as a boundary: a shell that straddles R holds shocked gas the
+      // smeared profile underestimates and ambient gas it overestimates, and
+      // its sum would cancel the two (by how much depends on where the shell
+      // edges fall: 0.16-0.27 at 32^3 over shell offsets). With R an edge, no
+      // shell mixes them; the same metric for r < R alone scores the shell
+      // behind the shock without the precursor ahead of it.
+      const double edge = R - width * std::floor(R / width);  // in [0, w): R on a boundary
+      auto binned_l1 = [&](double r_to) {
+        auto shells = [&](auto&& value) {
+          return radial::bin_values(domain, p, centre, width, r_to, value,
+                                    edge > 0.0 ? edge : width);
+        };
+        const radial::Bins sph = shells([&](Eigen::Index i, double) { return p.density[i]; });
+        const radial::Bins exact_rho =
+            shells([&](Eigen::Index, double r) { return sedov.sample(r, time).density; });
+        double err = 0.0, sum = 0.0;
+        for (std::size_t b = 0; b < sph.count.size(); ++b) {
+          err += std::abs(sph.sum[b] - exact_rho.sum[b]);
+          sum += exact_rho.sum[b];
+        }
+        return sum > 0.0 ? err / sum : nan;
+      };
+      l1_binned = binned_l1(r_max);
+      l1_inside = binned_l1(R);
       std::size_t peak = 0;
       rho_peak = -1.0;
       double err = 0.0, sum = 0.0;
@@ -212,8 +229,10 @@ struct Sedov {
     c.metrics.push_back(
         {"L1_density_relative", l1 / scale, "L1_density / particle-weighted mean exact density"});
     c.metrics.push_back({"L1_density_binned_exact", l1_binned,
-                         "sum over shells |sum rho - sum exact rho at the same particles' radii| / "
-                         "sum exact rho"});
+                         "sum over shells with R as an edge |sum rho - sum exact rho at the same "
+                         "particles' radii| / sum exact rho"});
+    c.metrics.push_back({"L1_density_inside_shock", l1_inside,
+                         "L1_density_binned_exact over the particles with r < R alone"});
     return c;
   }
 

@@ -457,28 +457,48 @@ TEST(Scene, AStoredSceneWithTheOldArkodeKeysStillLoads) {
   EXPECT_TRUE(contains(message, "'integrator.arkode.method'")) << message;
 }
 
-TEST(SedovComparison, TheBinnedExactL1ScoresTheExactDensityAsExact) {
-  // Particles on the 2D lattice given the exact density at their own radii
-  // (t = 0.05, R = 0.258): the shells then hold exactly the binned exact
-  // profile, so L1_density_binned_exact is zero to round-off, while the
-  // shell-centre L1 still charges the shells whose centre lies on the other
-  // side of the jump (it scores a sharp, right shock as an error): about 50
-  // particles of the straddling shell off by up to rho2 - rho0 = 3 against
-  // ~1200 of exact density within 1.2 R, a few percent; above 0.01 here.
+// The 2D Sedov scene at resolution 64 and t = 0.05 compared with particles
+// on its lattice given the exact density at their own radii, times `inside`
+// within the exact shock radius and `outside` beyond it.
+sph::Comparison sedov_2d_with_scaled_exact_density(double inside, double outside) {
   const sph::Scene scene = sph::load_scene(sph::problems_directory() / "sedov.toml",
                                            {"problem.dimension=2", "problem.resolution=64"});
   sph::InitialState<2> state = sph::generate_initial_state<2>(scene);
   const double t = 0.05;
   const sph::analytic::SedovTaylor exact(2, scene.eos.gamma, 1.0, 1.0);
+  const double R = exact.shock_radius(t);
   sph::Particles<2>& p = state.particles;
   for (Eigen::Index i = 0; i < p.size(); ++i) {
     const double r = (p.position.col(i) - sph::Vec<2>::Constant(0.5)).norm();
-    p.density[i] = exact.sample(r, t).density;
+    p.density[i] = exact.sample(r, t).density * (r < R ? inside : outside);
   }
   const auto c = sph::compare_with_exact(scene, p, state.domain, t);
-  ASSERT_TRUE(c.has_value());
-  EXPECT_LT(sph::testing_support::metric(*c, "L1_density_binned_exact"), 1e-12);
-  EXPECT_GT(sph::testing_support::metric(*c, "L1_density_relative"), 0.01);
+  EXPECT_TRUE(c.has_value());
+  return c.value_or(sph::Comparison{});
+}
+
+TEST(SedovComparison, TheBinnedExactL1ScoresTheExactDensityAsExact) {
+  // Exact densities (R = 0.258): the shells then hold exactly the binned
+  // exact profile, so L1_density_binned_exact is zero to round-off, while the
+  // shell-centre L1 still charges the shells whose centre lies on the other
+  // side of the jump (it scores a sharp, right shock as an error): about 50
+  // particles of the straddling shell off by up to rho2 - rho0 = 3 against
+  // ~1200 of exact density within 1.2 R, a few percent; above 0.01 here.
+  const sph::Comparison c = sedov_2d_with_scaled_exact_density(1.0, 1.0);
+  EXPECT_LT(sph::testing_support::metric(c, "L1_density_binned_exact"), 1e-12);
+  EXPECT_LT(sph::testing_support::metric(c, "L1_density_inside_shock"), 1e-12);
+  EXPECT_GT(sph::testing_support::metric(c, "L1_density_relative"), 0.01);
+}
+
+TEST(SedovComparison, TheBinnedL1DoesNotLetErrorsEitherSideOfTheShockCancel) {
+  // A smeared shock reads too low behind R and too high ahead of it. Here
+  // every particle is 10% low inside R and 10% high outside, so the L1 is
+  // 0.1 exactly however the shells fall. Shells of half a spacing from r = 0
+  // put R inside one, whose sum cancels part of the two errors (0.092 here
+  // before the shells were shifted to have R as an edge).
+  const sph::Comparison c = sedov_2d_with_scaled_exact_density(0.9, 1.1);
+  EXPECT_NEAR(sph::testing_support::metric(c, "L1_density_binned_exact"), 0.1, 1e-12);
+  EXPECT_NEAR(sph::testing_support::metric(c, "L1_density_inside_shock"), 0.1, 1e-12);
 }
 
 }  // namespace
