@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <array>
 #include <cmath>
+#include <stdexcept>
 #include <tuple>
 #include <type_traits>
 #include <variant>
@@ -116,8 +117,10 @@ class NeighbourBatch {
 // One neighbour loop with the pressure term and the given pair terms (one
 // per effect, in the effect list's order; NoPairTerm for an effect that is
 // off) compiled in. The geometry and the kernel come from NeighbourBatch;
-// the pair terms are summed in fixed lanes (lanes.hpp).
-template <int D, bool PressureEnergy, class... Terms>
+// the pair terms are summed in fixed lanes (lanes.hpp). With `Laplacian`
+// the loop also sums Brookshaw's ∇²u into p.energy_laplacian, with the
+// gradient pass's operations in its order, so bit for bit its values.
+template <int D, bool PressureEnergy, bool Laplacian, class... Terms>
 void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                 const NeighbourList& list, double signal_beta, const ActiveSet& active,
                 const PressureEnergyFactors& pe, const Terms&... terms) {
@@ -158,7 +161,7 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
       std::tuple<Terms...> local(terms...);
       std::apply([&](auto&... term) { (term.begin(i), ...); }, local);
       std::array<Lanes, D> acc{};
-      Lanes du{}, vsig;
+      Lanes du{}, vsig, laplacian{};
       vsig.fill(ci);
       batch.for_each_group(list, k, i, [&](int base) {
 #pragma omp simd
@@ -206,11 +209,16 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
           std::apply([&](const auto&... term) { (term.add(pair, along, e), ...); }, local);
           for (int d = 0; d < D; ++d) acc[d][l] -= along * batch.dx[d][s];
           du[l] += e;
+          if constexpr (Laplacian) {  // as gradient_loop: 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij
+            const double mF = mj * Fi;
+            laplacian[l] += mF / p.density[j] * (ui - p.internal_energy[j]);
+          }
         }
       });
       for (int d = 0; d < D; ++d) p.acceleration(d, i) = sum_lanes(acc[d]);
       p.du_dt[i] = sum_lanes(du);
       p.signal_velocity[i] = max_lanes(vsig);
+      if constexpr (Laplacian) p.energy_laplacian[i] = 2.0 * sum_lanes(laplacian);
     }
   }
 }
@@ -301,20 +309,41 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
 template <int D>
 void compute_forces(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                     const NeighbourList& list, double signal_beta, const PairTermSet<D>& pair_terms,
-                    const ActiveSet* active, const PressureEnergyFactors* pressure_energy) {
+                    const ActiveSet* active, const PressureEnergyFactors* pressure_energy,
+                    bool energy_laplacian) {
   const ActiveSet rows = active ? *active : ActiveSet::all(p.size());
-  // One instantiation per combination of the effects' pair terms and the
-  // formulation, chosen here once per pass.
+  if (energy_laplacian) p.energy_laplacian.resize(p.size());
+  // One instantiation per combination of the effects' pair terms, the
+  // formulation and the ∇²u sum, chosen here once per pass. ∇²u is only
+  // the conductivity switch's source, so only loops with its pair term
+  // are instantiated with it.
   std::apply(
       [&](const auto&... variants) {
         std::visit(
             [&](const auto&... terms) {
-              if (pressure_energy)
-                force_loop<D, true>(p, domain, kernel, list, signal_beta, rows, *pressure_energy,
-                                    terms...);
-              else
-                force_loop<D, false>(p, domain, kernel, list, signal_beta, rows,
-                                     PressureEnergyFactors{}, terms...);
+              constexpr bool switched =
+                  (std::is_same_v<std::decay_t<decltype(terms)>, SwitchedConductivityPairTerm> ||
+                   ...);
+              auto run = [&](auto laplacian) {
+                constexpr bool with_laplacian = decltype(laplacian)::value;
+                if (pressure_energy)
+                  force_loop<D, true, with_laplacian>(p, domain, kernel, list, signal_beta, rows,
+                                                      *pressure_energy, terms...);
+                else
+                  force_loop<D, false, with_laplacian>(p, domain, kernel, list, signal_beta, rows,
+                                                       PressureEnergyFactors{}, terms...);
+              };
+              if constexpr (switched) {
+                if (energy_laplacian)
+                  run(std::true_type{});
+                else
+                  run(std::false_type{});
+              } else {
+                if (energy_laplacian)
+                  throw std::logic_error(
+                      "the force pass sums ∇²u only for the conductivity switch");
+                run(std::false_type{});
+              }
             },
             variants...);
       },
@@ -438,7 +467,7 @@ void compute_velocity_gradients(Particles<D>& p, const Domain<D>& domain, const 
 #define SPH_INSTANTIATE(D)                                                                    \
   template void compute_forces<D>(Particles<D>&, const Domain<D>&, const Kernel&,             \
                                   const NeighbourList&, double, const PairTermSet<D>&,        \
-                                  const ActiveSet*, const PressureEnergyFactors*);            \
+                                  const ActiveSet*, const PressureEnergyFactors*, bool);      \
   template void compute_pressure_sums<D>(Particles<D>&, const Domain<D>&, const Kernel&,      \
                                          const NeighbourList&, double, ScalarArray&,          \
                                          ScalarArray&);                                       \

@@ -41,9 +41,11 @@ void RightHandSide<D>::evaluate(Particles<D>& p) {
     factors = {pressure_weight_.data(), pressure_h_term_.data(), eos_.gamma - 1.0};
   }
   effects_.for_each([&](const auto& effect) { effect.allocate(p); });
-  if (gradients_.any()) compute_velocity_gradients(p, domain_, kernel_, neighbours_, gradients_);
+  const bool laplacian_in_forces = gradients_.laplacian_only();
+  if (gradients_.any() && !laplacian_in_forces)
+    compute_velocity_gradients(p, domain_, kernel_, neighbours_, gradients_);
   compute_forces(p, domain_, kernel_, neighbours_, signal_beta_, effects_.pair_terms(p), nullptr,
-                 pressure_energy ? &factors : nullptr);
+                 pressure_energy ? &factors : nullptr, laplacian_in_forces);
   const ActiveSet all = ActiveSet::all(p.size());
   effects_.for_each([&](const auto& effect) { effect.apply(p, all); });
   ++evaluations_;
@@ -78,12 +80,16 @@ void RightHandSide<D>::evaluate_active(Particles<D>& p, const std::vector<std::i
     active_symmetric_neighbours(p.position, p.smoothing_length, kernel_.support(), domain_, list,
                                 &gathered_, neighbours_);
   effects_.for_each([&](const auto& effect) { effect.allocate(p); });
-  if (gradients_.any()) {
+  // ∇²u alone is summed in the force pass; a halo needs none of it (only
+  // its owner's switch reads it, after the step).
+  const bool laplacian_in_forces = gradients_.laplacian_only();
+  if (gradients_.any() && !laplacian_in_forces) {
     std::function<void()> after_sums;
     if (hooks) after_sums = [&] { hooks->after_gradient_sums(p); };
     compute_velocity_gradients(p, domain_, kernel_, neighbours_, gradients_, &active, after_sums);
   }
-  compute_forces(p, domain_, kernel_, neighbours_, signal_beta_, effects_.pair_terms(p), &active);
+  compute_forces(p, domain_, kernel_, neighbours_, signal_beta_, effects_.pair_terms(p), &active,
+                 nullptr, laplacian_in_forces);
   effects_.for_each([&](const auto& effect) { effect.apply(p, active); });
   ++evaluations_;
   particle_updates_ += active.size();

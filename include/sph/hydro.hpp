@@ -41,11 +41,18 @@ struct PressureEnergyFactors {
   double gamma_minus_1 = 2.0 / 3.0;
 };
 
+//
+// With `energy_laplacian` the pass also fills energy_laplacian with ∇²u, bit
+// for bit what compute_velocity_gradients would give (for the conductivity
+// switch, whose pair term must then be in `pair_terms`): that switch reads
+// ∇²u only after the step, so when nothing else asks for velocity
+// gradients their pass is not needed at all.
 template <int D>
 void compute_forces(Particles<D>& particles, const Domain<D>& domain, const Kernel& kernel,
                     const NeighbourList& neighbours, double signal_beta,
                     const PairTermSet<D>& pair_terms, const ActiveSet* active = nullptr,
-                    const PressureEnergyFactors* pressure_energy = nullptr);
+                    const PressureEnergyFactors* pressure_energy = nullptr,
+                    bool energy_laplacian = false);
 
 // Pressure-energy SPH's pressure (all particles, global steps): at each
 // particle's h from the density pass,

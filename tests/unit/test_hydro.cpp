@@ -361,6 +361,47 @@ TEST(HydroEffects, LaplacianAloneIsSummedWithoutTheVelocityGradients) {
   check_laplacian_alone<3>(8);
 }
 
+// With the conductivity switch and nothing that reads ∇·v (the Sod scenes),
+// an evaluation runs no gradient pass: the force pass sums ∇²u, bit for bit
+// what the gradient pass gives on the same list, and its forces are those
+// of a force pass without the sum.
+template <int D>
+void check_laplacian_in_the_force_pass(int per_axis) {
+  Domain<D> domain;
+  Particles<D> p = disordered_gas<D>(per_axis, domain, 31 + D);
+  const Kernel kernel = Kernel::from_name("cubic_spline", D);
+  EffectSettings effects;
+  effects.viscosity = ViscositySettings{};
+  effects.conductivity = ConductivitySettings{};
+  effects.conductivity->switch_kind = ConductivitySwitch::price_2008;
+  RightHandSide<D> rhs(domain, kernel, DensitySettings{}, EquationOfState{}, effects);
+  rhs.evaluate(p);
+  EXPECT_EQ(p.velocity_divergence.size(), 0) << D << "D: no gradient pass";
+  ASSERT_EQ(p.energy_laplacian.size(), p.size()) << D << "D";
+  Particles<D> q = p;
+  GradientRequest laplacian;
+  laplacian.energy_laplacian = true;
+  compute_velocity_gradients(q, domain, kernel, rhs.neighbours(), laplacian);
+  EXPECT_TRUE(q.energy_laplacian.matrix() == p.energy_laplacian.matrix()) << D << "D";
+  EXPECT_GT(p.energy_laplacian.cwiseAbs().maxCoeff(), 0.0) << D << "D: u varies";
+  EffectSet<D> set(effects);
+  Particles<D> r = p;
+  compute_forces(r, domain, kernel, rhs.neighbours(), effects.viscosity->beta, set.pair_terms(r));
+  EXPECT_TRUE(r.acceleration == p.acceleration) << D << "D";
+  EXPECT_TRUE(r.du_dt == p.du_dt) << D << "D";
+  // Without the switch's pair term there is nothing to sum it for.
+  EffectSet<D> constant(EffectSettings{});
+  EXPECT_THROW(compute_forces(r, domain, kernel, rhs.neighbours(), 2.0, constant.pair_terms(r),
+                              nullptr, nullptr, true),
+               std::logic_error);
+}
+
+TEST(HydroEffects, TheConductivitySwitchAloneHasItsLaplacianSummedInTheForcePass) {
+  check_laplacian_in_the_force_pass<1>(64);
+  check_laplacian_in_the_force_pass<2>(16);
+  check_laplacian_in_the_force_pass<3>(8);
+}
+
 TEST(HydroEffects, ViscosityHeatsAConvergingFlowAndConductivityCoolsHotSpots) {
   // Two streams meeting: viscosity must turn kinetic energy into heat.
   Domain<1> domain;

@@ -40,6 +40,11 @@ struct GradientRequest {
   bool cullen_dehnen_limiter = false;  // ξ_i of Cullen & Dehnen (2010) eq. 18
   bool energy_laplacian = false;       // ∇²u for the conductivity switch
   bool any() const { return velocity_gradients || cullen_dehnen_limiter || energy_laplacian; }
+  // ∇²u alone: the force pass sums it (compute_forces), and no gradient
+  // pass runs.
+  bool laplacian_only() const {
+    return energy_laplacian && !velocity_gradients && !cullen_dehnen_limiter;
+  }
 };
 
 // One pair i-j as the force loop sees it; every pair term reads from here.
