@@ -44,7 +44,8 @@ struct PassHooks {
   // After the density pass, before the pressures and the pair lists.
   std::function<void(Particles<D>&, const DensityStatistics&, const NeighbourList& gathered)>
       after_density;
-  // After the gradient sums, before the Cullen & Dehnen limiter.
+  // After the gradient sums, before the Cullen & Dehnen limiter. Not called
+  // when no gradient pass runs (∇²u alone is summed in the force pass).
   std::function<void(Particles<D>&)> after_gradient_sums;
   // Every particle with a row is active (a global step): the pair rows are
   // built as evaluate() builds them (symmetric_rows_with_halo), not as a
