@@ -114,12 +114,19 @@ class NeighbourBatch {
   const double* h_inv_;
 };
 
+// One pair's share of Brookshaw's (1985) ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij,
+// mF = m_j F_ij. The force loop and the gradient pass both sum it with this,
+// so either gives ∇²u bit for bit.
+inline double laplacian_term(double mF, double rho_j, double u_i, double u_j) {
+  return mF / rho_j * (u_i - u_j);
+}
+
 // One neighbour loop with the pressure term and the given pair terms (one
 // per effect, in the effect list's order; NoPairTerm for an effect that is
 // off) compiled in. The geometry and the kernel come from NeighbourBatch;
 // the pair terms are summed in fixed lanes (lanes.hpp). With `Laplacian`
-// the loop also sums Brookshaw's ∇²u into p.energy_laplacian, with the
-// gradient pass's operations in its order, so bit for bit its values.
+// the loop also sums ∇²u (laplacian_term) into p.energy_laplacian, in the
+// gradient pass's order, so bit for bit its values.
 template <int D, bool PressureEnergy, bool Laplacian, class... Terms>
 void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
                 const NeighbourList& list, double signal_beta, const ActiveSet& active,
@@ -209,10 +216,8 @@ void force_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kernel,
           std::apply([&](const auto&... term) { (term.add(pair, along, e), ...); }, local);
           for (int d = 0; d < D; ++d) acc[d][l] -= along * batch.dx[d][s];
           du[l] += e;
-          if constexpr (Laplacian) {  // as gradient_loop: 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij
-            const double mF = mj * Fi;
-            laplacian[l] += mF / p.density[j] * (ui - p.internal_energy[j]);
-          }
+          if constexpr (Laplacian)
+            laplacian[l] += laplacian_term(mj * Fi, p.density[j], ui, p.internal_energy[j]);
         }
       });
       for (int d = 0; d < D; ++d) p.acceleration(d, i) = sum_lanes(acc[d]);
@@ -257,8 +262,9 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
               x[d] = batch.dx[d][s];
             }
           }
-          // Without `Velocity`: ∇²u alone (the conductivity switch without a
-          // viscosity one).
+          // Without `Velocity`: ∇²u alone. A run then sums it in the force
+          // pass instead (GradientRequest::laplacian_only); this serves
+          // callers of compute_velocity_gradients.
           if constexpr (Velocity && Limiter) {
             // The whole matrix: ∇·v and ∇×v are its trace and antisymmetric
             // part (taken after the sums), so they add no accumulators.
@@ -274,8 +280,8 @@ void gradient_loop(Particles<D>& p, const Domain<D>& domain, const Kernel& kerne
               curl[2][l] += mF * (v[0] * x[1] - v[1] * x[0]);
             }
           }
-          // Brookshaw (1985): ∇²u_i = 2 Σ_j m_j/ρ_j (u_i - u_j) F_ij.
-          if constexpr (Laplacian) laplacian[l] += mF / p.density[j] * (ui - p.internal_energy[j]);
+          if constexpr (Laplacian)
+            laplacian[l] += laplacian_term(mF, p.density[j], ui, p.internal_energy[j]);
         }
       });
       const double norm = 1.0 / (p.omega[i] * p.density[i]);

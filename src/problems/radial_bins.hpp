@@ -35,15 +35,16 @@ double radial_velocity(const Domain<D>& domain, const Particles<D>& p, Eigen::In
   return r > 0.0 ? p.velocity.col(i).dot(d) / r : 0.0;
 }
 
-// Shells [k w, (k+1) w) for r < r_max, of value(i, r_i) over the particles.
-// With an `edge` in (0, w], the shells are shifted by edge - w, so that
-// edge + k w are shell boundaries: the innermost is [0, edge).
+// Shells of width w for r < r_max, of value(i, r_i) over the particles,
+// laid so that the radius `edge` is a shell boundary: [k w, (k+1) w) for
+// edge = 0, else shifted inward by less than w (the innermost shell is then
+// narrower).
 template <int D, class Value>
 Bins bin_values(const Domain<D>& domain, const Particles<D>& p, const Vec<D>& centre, double width,
                 double r_max, Value&& value, double edge = 0.0) {
   Bins bins;
   bins.width = width;
-  const double shift = edge > 0.0 ? width - edge : 0.0;  // r + shift: shells from 0
+  const double shift = std::ceil(edge / width) * width - edge;  // in [0, w): r + shift from 0
   const auto n = static_cast<std::size_t>(std::ceil((r_max + shift) / width));
   bins.sum.assign(n, 0.0);
   bins.count.assign(n, 0);

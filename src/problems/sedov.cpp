@@ -173,11 +173,9 @@ struct Sedov {
       // edges fall: 0.16-0.27 at 32^3 over shell offsets). With R an edge, no
       // shell mixes them; the same metric for r < R alone scores the shell
       // behind the shock without the precursor ahead of it.
-      const double edge = R - width * std::floor(R / width);  // in [0, w): R on a boundary
       auto binned_l1 = [&](double r_to) {
         auto shells = [&](auto&& value) {
-          return radial::bin_values(domain, p, centre, width, r_to, value,
-                                    edge > 0.0 ? edge : width);
+          return radial::bin_values(domain, p, centre, width, r_to, value, R);
         };
         const radial::Bins sph = shells([&](Eigen::Index i, double) { return p.density[i]; });
         const radial::Bins exact_rho =

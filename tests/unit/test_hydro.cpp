@@ -362,9 +362,9 @@ TEST(HydroEffects, LaplacianAloneIsSummedWithoutTheVelocityGradients) {
 }
 
 // With the conductivity switch and nothing that reads ∇·v (the Sod scenes),
-// an evaluation runs no gradient pass: the force pass sums ∇²u, bit for bit
-// what the gradient pass gives on the same list, and its forces are those
-// of a force pass without the sum.
+// the force pass sums ∇²u (no ∇·v is computed): bit for bit what the
+// gradient pass gives on the same list, and its forces are those of a force
+// pass without the sum.
 template <int D>
 void check_laplacian_in_the_force_pass(int per_axis) {
   Domain<D> domain;
@@ -376,7 +376,7 @@ void check_laplacian_in_the_force_pass(int per_axis) {
   effects.conductivity->switch_kind = ConductivitySwitch::price_2008;
   RightHandSide<D> rhs(domain, kernel, DensitySettings{}, EquationOfState{}, effects);
   rhs.evaluate(p);
-  EXPECT_EQ(p.velocity_divergence.size(), 0) << D << "D: no gradient pass";
+  EXPECT_EQ(p.velocity_divergence.size(), 0) << D << "D: no div v asked for";
   ASSERT_EQ(p.energy_laplacian.size(), p.size()) << D << "D";
   Particles<D> q = p;
   GradientRequest laplacian;
