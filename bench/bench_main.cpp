@@ -13,6 +13,8 @@
 //                                     pass's gather lists
 //   BM_Forces<...>/N/threads          compute_forces alone, after one full
 //                                     RightHandSide::evaluate fills the fields
+//                                     (switched_conductivity: the Sod scenes'
+//                                     pass, with the switch's lap u summed)
 //   BM_Gradients/N/threads            compute_velocity_gradients (∇·v, |∇×v|,
 //                                     ∇²u) alone, on the same list
 //
@@ -209,7 +211,9 @@ void time_pair_pass(benchmark::State& state, Eigen::Index n, const NeighbourList
   state.counters["pairs/s"] = benchmark::Counter(pairs, benchmark::Counter::kIsRate);
 }
 
-enum class ForceEffects { none, viscosity, viscosity_conductivity };
+// switched_conductivity: the Sod scenes' force pass, constant alpha with the
+// price_2008 conductivity switch, summing the switch's lap u as it goes.
+enum class ForceEffects { none, viscosity, viscosity_conductivity, switched_conductivity };
 
 template <ForceEffects E>
 void BM_Forces(benchmark::State& state) {
@@ -227,16 +231,21 @@ void BM_Forces(benchmark::State& state) {
   EffectSettings effects;
   if (E != ForceEffects::none) effects.viscosity = ViscositySettings{};
   if (E == ForceEffects::viscosity_conductivity) effects.conductivity = ConductivitySettings{};
+  if (E == ForceEffects::switched_conductivity) {
+    effects.conductivity = ConductivitySettings{};
+    effects.conductivity->switch_kind = ConductivitySwitch::price_2008;
+  }
   RightHandSide<3> rhs(l.domain, l.kernel, DensitySettings{}, EquationOfState{}, effects);
   rhs.evaluate(p);  // density, EOS, neighbours, forces: fills every field
   // The pair terms as the right-hand side prepares them each pass (constant
-  // alpha and alpha_u: no switch arrays).
+  // alpha; alpha_u constant, or per particle with the switch).
   EffectSet<3> set(effects);
   const PairTermSet<3> terms = set.pair_terms(p);
   const double beta = effects.viscosity ? effects.viscosity->beta : 2.0;
   const NeighbourList& neighbours = rhs.neighbours();
   time_pair_pass(state, p.size(), neighbours, [&] {
-    compute_forces(p, l.domain, l.kernel, neighbours, beta, terms);
+    compute_forces(p, l.domain, l.kernel, neighbours, beta, terms, nullptr, nullptr,
+                   E == ForceEffects::switched_conductivity);
     benchmark::DoNotOptimize(p.acceleration.data());
   });
 }
@@ -282,10 +291,15 @@ BENCHMARK_TEMPLATE(BM_DensityPass, true)->Apply(small_and_medium);
 BENCHMARK_TEMPLATE(BM_DensityPass, true)->Apply(large);
 BENCHMARK(BM_SymmetricNeighbours)->Apply(small_and_medium);
 BENCHMARK(BM_SymmetricFromGathered)->Apply(small_and_medium);
+BENCHMARK(BM_SymmetricFromGathered)->Apply(large);
 BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::none)->Apply(small_and_medium);
+BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::none)->Apply(large);
 BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::viscosity)->Apply(small_and_medium);
+BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::viscosity)->Apply(large);
 BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::viscosity_conductivity)->Apply(small_and_medium);
 BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::viscosity_conductivity)->Apply(large);
+BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::switched_conductivity)->Apply(small_and_medium);
+BENCHMARK_TEMPLATE(BM_Forces, ForceEffects::switched_conductivity)->Apply(large);
 BENCHMARK(BM_Gradients)->Apply(small_and_medium);
 BENCHMARK(BM_Gradients)->Apply(large);
 
