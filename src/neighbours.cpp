@@ -274,6 +274,10 @@ void active_symmetric_neighbours(const VecArray<D>& positions, const ScalarArray
     VecArray<D> x;
     double h_max = 0.0;
     CellList<D> cells;
+    // In the cells' order, beside their sorted coordinates: the particle
+    // and its h, so that a run of cells streams.
+    std::vector<std::int32_t> particle;
+    std::vector<double> h;
   };
   // Classes a quarter octave wide: a class's own search then reaches at
   // most 2^(1/4) beyond a particle's gather radius (1.7x its volume).
@@ -293,7 +297,15 @@ void active_symmetric_neighbours(const VecArray<D>& positions, const ScalarArray
     c.x.resize(D, static_cast<Eigen::Index>(c.index.size()));
     for (std::size_t m = 0; m < c.index.size(); ++m) c.x.col(m) = positions.col(c.index[m]);
     c.cells.build(c.x, domain, support * c.h_max);
+    const std::vector<std::int32_t>& order = c.cells.order();
+    c.particle.resize(order.size());
+    c.h.resize(order.size());
+    for (std::size_t t = 0; t < order.size(); ++t) {
+      c.particle[t] = c.index[order[t]];
+      c.h[t] = h[c.particle[t]];
+    }
   }
+  const MinimumImage<D> image(domain);
   // Each thread keeps the rows it built; they are assembled in row order
   // afterwards, so the list does not depend on the thread count.
   std::vector<std::vector<std::int32_t>> thread_rows(omp_get_max_threads());
@@ -304,6 +316,7 @@ void active_symmetric_neighbours(const VecArray<D>& positions, const ScalarArray
   {
     std::vector<std::int32_t>& own = thread_rows[omp_get_thread_num()];
     own.clear();
+    std::vector<double> r2;  // one run's squared distances
 #pragma omp for schedule(dynamic, 64)
     for (Eigen::Index k = 0; k < rows; ++k) {
       const Eigen::Index i = active[k];
@@ -317,14 +330,32 @@ void active_symmetric_neighbours(const VecArray<D>& positions, const ScalarArray
                    gathered->index.begin() + gathered->offset[k + 1]);
       for (const Class& c : classes) {
         if (c.index.empty() || (gathered && c.h_max <= hi)) continue;
-        c.cells.for_each_candidate(xi, support * std::max(hi, c.h_max), [&](std::int32_t m) {
-          const std::int32_t j = c.index[m];
-          if (j == i) return;
-          const double r2 = domain.separation(xi, positions.col(j)).squaredNorm();
-          const double reach = support * std::max(hi, h[j]);
-          // With the gather rows, only the j beyond them that reach i.
-          if (r2 < reach * reach && !(gathered && r2 < gather2)) own.push_back(j);
-        });
+        // Runs of cells: r² over a run in a vector loop (the wrap as in
+        // Domain::separation), then the reach test with each j's own h.
+        c.cells.for_each_range(
+            xi, support * std::max(hi, c.h_max), [&](std::int64_t a, std::int64_t b) {
+              const auto len = static_cast<std::size_t>(b - a);
+              if (r2.size() < len) r2.resize(2 * len);
+              double* run = r2.data();
+              for (int axis = 0; axis < D; ++axis) {
+                const double* xk = c.cells.sorted_coordinate(axis) + a;
+                const double centre = xi[axis], half = image.half[axis];
+                const double length = image.length[axis];
+#pragma omp simd
+                for (std::size_t t = 0; t < len; ++t) {
+                  const double d = MinimumImage<D>::wrap(centre - xk[t], half, length);
+                  run[t] = (axis == 0 ? 0.0 : run[t]) + d * d;
+                }
+              }
+              const std::int32_t* js = c.particle.data() + a;
+              const double* hs = c.h.data() + a;
+              for (std::size_t t = 0; t < len; ++t) {
+                const double reach = support * std::max(hi, hs[t]);
+                // With the gather rows, only the j beyond them that reach i.
+                if (run[t] < reach * reach && !(gathered && run[t] < gather2) && js[t] != i)
+                  own.push_back(js[t]);
+              }
+            });
       }
       std::sort(own.begin() + row_start[k], own.end());
       row_count[k] = static_cast<std::int32_t>(own.size() - row_start[k]);

@@ -139,6 +139,32 @@ void expect_matches_brute_force(const VecArray<D>& x, const ScalarArray& h, cons
     EXPECT_EQ(by_distance.offset, by_transpose.offset) << "symmetric_from_gathered, distances";
     EXPECT_EQ(by_distance.index, by_transpose.index) << "symmetric_from_gathered, distances";
   }
+  {
+    // Rows for some particles only, as individual time steps ask for them:
+    // every third particle, found by the search alone and from those
+    // particles' gather rows (the density pass's), each row the whole
+    // symmetric set of its particle.
+    std::vector<std::int32_t> active;
+    NeighbourList gather_rows;
+    for (Eigen::Index i = 0; i < n; i += 3) {
+      active.push_back(static_cast<std::int32_t>(i));
+      gather_rows.index.insert(gather_rows.index.end(),
+                               brute_gather.index.begin() + brute_gather.offset[i],
+                               brute_gather.index.begin() + brute_gather.offset[i + 1]);
+      gather_rows.offset.push_back(static_cast<std::int64_t>(gather_rows.index.size()));
+    }
+    for (const NeighbourList* given : std::array<const NeighbourList*, 2>{nullptr, &gather_rows}) {
+      SCOPED_TRACE(given ? "from the gather rows" : "searched");
+      NeighbourList rows;
+      sph::active_symmetric_neighbours<D>(x, h, kSupport, domain, active, given, rows);
+      ASSERT_EQ(rows.offset.size(), active.size() + 1);
+      for (std::size_t k = 0; k < active.size(); ++k) {
+        const std::vector<std::int32_t> row(rows.index.begin() + rows.offset[k],
+                                            rows.index.begin() + rows.offset[k + 1]);
+        EXPECT_EQ(row, expected_symmetric[active[k]]) << "row of particle " << active[k];
+      }
+    }
+  }
   std::int64_t pairs = 0;
   for (const IndexSets::value_type& set : expected_symmetric)
     pairs += static_cast<std::int64_t>(set.size());
