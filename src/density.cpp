@@ -127,22 +127,7 @@ template <int D>
   const int whole = padded_to_lanes(len);
   if (out.run.size() < static_cast<std::size_t>(whole)) out.run.resize(2 * whole);
   double* run = out.run.data();
-  // Whole vectors, reading up to kLanes - 1 entries past the run (keep_within
-  // ignores them): runs hold a few dozen particles, and a scalar remainder
-  // loop was most of the search's time. Axis by axis, so that each inner
-  // loop is a plain stream the compiler vectorises (the same sums, in the
-  // same order, as r² over k per entry).
-  for (int t0 = 0; t0 < len; t0 += kLanes)
-    for (int k = 0; k < D; ++k) {
-      const double* xk = x[k] + a + t0;
-      const double c = xi[k], half = image.half[k], length = image.length[k];
-      double* r2 = run + t0;
-#pragma omp simd
-      for (int l = 0; l < kLanes; ++l) {
-        const double d = MinimumImage<D>::wrap(c - xk[l], half, length);
-        r2[l] = (k == 0 ? 0.0 : r2[l]) + d * d;
-      }
-    }
+  squared_distances<D>(x, a, len, xi, image, run);
   return n + keep_within(run, order + a, len, r2_max, self, out.r.data() + n, out.j.data() + n);
 }
 

@@ -330,26 +330,20 @@ void active_symmetric_neighbours(const VecArray<D>& positions, const ScalarArray
                    gathered->index.begin() + gathered->offset[k + 1]);
       for (const Class& c : classes) {
         if (c.index.empty() || (gathered && c.h_max <= hi)) continue;
-        // Runs of cells: r² over a run in a vector loop (the wrap as in
-        // Domain::separation), then the reach test with each j's own h.
+        // Runs of cells: r² over a run in whole vectors (as the density
+        // search), then the reach test with each j's own h.
+        std::array<const double*, D> axes;
+        for (int axis = 0; axis < D; ++axis) axes[axis] = c.cells.sorted_coordinate(axis);
         c.cells.for_each_range(
             xi, support * std::max(hi, c.h_max), [&](std::int64_t a, std::int64_t b) {
-              const auto len = static_cast<std::size_t>(b - a);
-              if (r2.size() < len) r2.resize(2 * len);
+              const int len = static_cast<int>(b - a);
+              if (r2.size() < static_cast<std::size_t>(padded_to_lanes(len)))
+                r2.resize(2 * static_cast<std::size_t>(padded_to_lanes(len)));
               double* run = r2.data();
-              for (int axis = 0; axis < D; ++axis) {
-                const double* xk = c.cells.sorted_coordinate(axis) + a;
-                const double centre = xi[axis], half = image.half[axis];
-                const double length = image.length[axis];
-#pragma omp simd
-                for (std::size_t t = 0; t < len; ++t) {
-                  const double d = MinimumImage<D>::wrap(centre - xk[t], half, length);
-                  run[t] = (axis == 0 ? 0.0 : run[t]) + d * d;
-                }
-              }
+              squared_distances<D>(axes, a, len, xi, image, run);
               const std::int32_t* js = c.particle.data() + a;
               const double* hs = c.h.data() + a;
-              for (std::size_t t = 0; t < len; ++t) {
+              for (int t = 0; t < len; ++t) {
                 const double reach = support * std::max(hi, hs[t]);
                 // With the gather rows, only the j beyond them that reach i.
                 if (run[t] < reach * reach && !(gathered && run[t] < gather2) && js[t] != i)

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "sph/domain.hpp"
+#include "sph/lanes.hpp"
 #include "sph/types.hpp"
 
 namespace sph {
@@ -202,6 +203,30 @@ class CellList {
   std::int64_t size_ = 0;
   std::vector<std::int64_t> cell_of_;
 };
+
+// r² from xi to entries [a, a + len) of coordinate arrays x (axis by axis,
+// as CellList::sorted_coordinate gives them) into r2[0, len). Whole
+// vectors, so x must be readable and r2 writable kLanes - 1 entries past
+// len (CellList pads its coordinates for this): runs hold a few dozen
+// particles, and a scalar remainder loop was most of a search's time. Axis
+// by axis, so that each inner loop is a plain stream the compiler
+// vectorises (the same sums, in the same order, as r² over k per entry).
+template <int D>
+inline void squared_distances(const std::array<const double*, D>& x, std::int64_t a, int len,
+                              const Vec<D>& xi, const MinimumImage<D>& image, double* r2) {
+  static_assert(CellList<D>::kCoordinatePadding >= kLanes);
+  for (int t0 = 0; t0 < len; t0 += kLanes)
+    for (int k = 0; k < D; ++k) {
+      const double* xk = x[k] + a + t0;
+      const double c = xi[k], half = image.half[k], length = image.length[k];
+      double* out = r2 + t0;
+#pragma omp simd
+      for (int l = 0; l < kLanes; ++l) {
+        const double d = MinimumImage<D>::wrap(c - xk[l], half, length);
+        out[l] = (k == 0 ? 0.0 : out[l]) + d * d;
+      }
+    }
+}
 
 // The symmetric list, j a neighbour of i (j != i) when |r_ij| < H max(h_i,
 // h_j), from gather lists already in hand (j with r < H h_i, each sorted by
